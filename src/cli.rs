@@ -1,0 +1,347 @@
+//! The command line: clap arguments, turned into calls of the library. Rendering of
+//! diagnostics and exit codes live here and nowhere else.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use crate::diag::{self, Diagnostic};
+use crate::loader::{self, SearchPath, World};
+use crate::study;
+
+/// Exit codes: 0 ok, 1 the study has errors, 2 usage, I/O or internal error.
+pub const EXIT_OK: u8 = 0;
+pub const EXIT_STUDY: u8 = 1;
+pub const EXIT_IO: u8 = 2;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "rdaa",
+    version,
+    about = "Rotorcraft Design using an Aeromechanics Analysis: units-checked studies of small rotorcraft UAVs",
+    after_help = "Examples:\n  rdaa check studies/thesis.rdaa\n  rdaa run studies/thesis.rdaa --out results/\n  rdaa graph studies/thesis.rdaa | dot -Tsvg > graph.svg\n  rdaa models\n\nExit codes: 0 ok, 1 the study has errors, 2 usage, I/O or internal error."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+    #[command(flatten)]
+    pub global: Global,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct Global {
+    /// Extra folder of model modules, searched first (repeatable).
+    #[arg(long = "models", value_name = "DIR", global = true)]
+    pub models: Vec<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_name = "N", global = true)]
+    pub threads: Option<usize>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Check a study, model or mission file: syntax, names, dimensions, the stage graph.
+    #[command(after_help = "Examples:\n  rdaa check studies/thesis.rdaa\n  rdaa check studies/thesis.rdaa --departures\n  rdaa check models/thesis/model_one.rdaa")]
+    Check {
+        /// The .rdaa file to check.
+        file: PathBuf,
+        /// List every deliberate dimension departure (`as UNIT because "reason"`).
+        #[arg(long)]
+        departures: bool,
+        /// Which study, when the file defines several.
+        #[arg(long)]
+        study: Option<String>,
+    },
+    /// Run a study and write legs and missions tables.
+    #[command(after_help = "Examples:\n  rdaa run studies/thesis.rdaa\n  rdaa run studies/thesis.rdaa --out results/ --format json\n  rdaa run studies/thesis.rdaa --threads 1 --quiet --out results/")]
+    Run {
+        file: PathBuf,
+        /// Folder for legs.csv and missions.csv (created if missing). Without it, only the
+        /// summary tables are printed.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        #[arg(long, value_enum, default_value_t = Format::Csv)]
+        format: Format,
+        /// Do not print the summary tables.
+        #[arg(long, short)]
+        quiet: bool,
+        #[arg(long)]
+        study: Option<String>,
+    },
+    /// Print the stage graph of the study's pipelines as Graphviz DOT.
+    #[command(after_help = "Examples:\n  rdaa graph studies/thesis.rdaa\n  rdaa graph studies/thesis.rdaa | dot -Tpng > stages.png")]
+    Graph {
+        file: PathBuf,
+        #[arg(long)]
+        study: Option<String>,
+    },
+    /// List the model modules on the search path, with inputs, outputs and units.
+    #[command(after_help = "Examples:\n  rdaa models\n  rdaa models --models my_models/\n  RDAA_MODELS=lib/ rdaa models")]
+    Models {
+        /// Show only modules whose id starts with this prefix.
+        prefix: Option<String>,
+    },
+    /// List the unit symbols the language knows.
+    #[command(after_help = "Example:\n  rdaa units")]
+    Units,
+    /// Show the compiled register code of each (pipeline, geometry) of a study.
+    #[command(after_help = "Example:\n  rdaa disasm studies/thesis.rdaa")]
+    Disasm {
+        file: PathBuf,
+        #[arg(long)]
+        study: Option<String>,
+    },
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Csv,
+    Json,
+}
+
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { EXIT_IO } else { EXIT_OK });
+        }
+    };
+    if let Some(n) = cli.global.threads {
+        if n == 0 {
+            eprintln!("error: --threads must be at least 1");
+            return ExitCode::from(EXIT_IO);
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+            eprintln!("error: cannot start {n} threads: {e}");
+            return ExitCode::from(EXIT_IO);
+        }
+    }
+    ExitCode::from(dispatch(&cli))
+}
+
+fn dispatch(cli: &Cli) -> u8 {
+    match &cli.command {
+        Command::Check { file, departures, study } => cmd_check(&cli.global, file, *departures, study.as_deref()),
+        Command::Run { file, out, format, quiet, study } => cmd_run(&cli.global, file, out.as_deref(), *format, *quiet, study.as_deref()),
+        Command::Graph { file, study } => cmd_graph(&cli.global, file, study.as_deref()),
+        Command::Models { prefix } => cmd_models(&cli.global, prefix.as_deref()),
+        Command::Units => cmd_units(),
+        Command::Disasm { file, study } => cmd_disasm(&cli.global, file, study.as_deref()),
+    }
+}
+
+fn print_diags(world: &World, diags: &[Diagnostic]) {
+    if !diags.is_empty() {
+        let mut e = std::io::stderr().lock();
+        let _ = e.write_all(diag::render(&world.sources, diags).as_bytes());
+    }
+}
+
+/// Loads and checks; on errors prints them and returns the exit code.
+fn load_and_check(g: &Global, file: &Path, which: Option<&str>) -> Result<(World, Option<study::Study>), u8> {
+    let search = SearchPath::new(&g.models, Some(file));
+    let (world, mut diags) = loader::load(file, &search);
+    if world.root_file.is_none() {
+        print_diags(&world, &diags);
+        return Err(EXIT_IO);
+    }
+    let (st, more) = study::check(&world, which);
+    diags.extend(more);
+    let errors = diags.iter().any(|d| d.severity == diag::Severity::Error);
+    print_diags(&world, &diags);
+    if errors {
+        return Err(EXIT_STUDY);
+    }
+    Ok((world, st))
+}
+
+fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> u8 {
+    let (world, st) = match load_and_check(g, file, which) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let deps: Vec<study_dep::Dep> = match &st {
+        Some(s) => s.departures.iter().map(|(d, _)| study_dep::from(&world, d)).collect(),
+        None => study::all_departures(&world).iter().map(|d| study_dep::from(&world, d)).collect(),
+    };
+    let mut out = String::new();
+    match &st {
+        Some(s) => out.push_str(&format!(
+            "ok: study `{}`: {} cases ({} programs), {} missions, {} model modules, {} dimension departure{}\n",
+            s.name,
+            s.cases.len(),
+            s.programs.len(),
+            s.missions.len(),
+            world.models.len(),
+            deps.len(),
+            if deps.len() == 1 { "" } else { "s" }
+        )),
+        None => out.push_str(&format!(
+            "ok: {} model modules, {} geometries, {} missions, {} dimension departure{}\n",
+            world.models.len(),
+            world.geometries.len(),
+            world.missions.len(),
+            deps.len(),
+            if deps.len() == 1 { "" } else { "s" }
+        )),
+    }
+    if departures {
+        for d in &deps {
+            out.push_str(&format!("  {}:{}:{}  {} -> {}\n      because: {}\n", d.file, d.line, d.col, d.from, d.to, d.reason));
+        }
+    } else if !deps.is_empty() {
+        out.push_str("  (list them with --departures)\n");
+    }
+    print!("{out}");
+    EXIT_OK
+}
+
+mod study_dep {
+    use crate::compile::Departure;
+    use crate::loader::World;
+
+    pub struct Dep {
+        pub file: String,
+        pub line: usize,
+        pub col: usize,
+        pub from: String,
+        pub to: String,
+        pub reason: String,
+    }
+
+    pub fn from(world: &World, d: &Departure) -> Dep {
+        let (line, col) = world.sources.line_col(d.span.file, d.span.start);
+        Dep { file: world.sources.get(d.span.file).name.clone(), line, col, from: d.from.to_string(), to: d.to.to_string(), reason: d.reason.clone() }
+    }
+}
+
+fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: bool, which: Option<&str>) -> u8 {
+    let (_world, st) = match load_and_check(g, file, which) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let Some(st) = st else {
+        eprintln!("error: {} defines no study to run\n  = hint: a study file has `study name {{ integrator euler step 1 s  run <pipeline> on <geometries> over <missions> }}`", file.display());
+        return EXIT_STUDY;
+    };
+    let results = crate::exec::run_study(&st);
+    if !quiet {
+        let text = crate::output::summary(&st, &results);
+        let mut so = std::io::stdout().lock();
+        if so.write_all(format!("study {}{}\n", st.name, if st.title.is_empty() { String::new() } else { format!(": {}", st.title) }).as_bytes()).is_err()
+            || so.write_all(text.as_bytes()).is_err()
+        {
+            return EXIT_OK; // a closed pipe is not an error
+        }
+    }
+    if let Some(dir) = out {
+        let legs = crate::output::legs_table(&st, &results);
+        let missions = crate::output::missions_table(&st, &results);
+        let files = match format {
+            Format::Csv => vec![("legs.csv", crate::output::to_csv(&legs)), ("missions.csv", crate::output::to_csv(&missions))],
+            Format::Json => vec![("legs.json", crate::output::to_json(&legs)), ("missions.json", crate::output::to_json(&missions))],
+        };
+        match crate::output::write_atomically(dir, &files) {
+            Ok(paths) => {
+                if !quiet {
+                    for p in paths {
+                        println!("wrote {}", p.display());
+                    }
+                }
+            }
+            Err(msg) => {
+                eprintln!("error: {msg}");
+                return EXIT_IO;
+            }
+        }
+    }
+    EXIT_OK
+}
+
+fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> u8 {
+    let (_w, st) = match load_and_check(g, file, which) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let Some(st) = st else {
+        eprintln!("error: {} defines no study", file.display());
+        return EXIT_STUDY;
+    };
+    let mut s = format!("digraph \"{}\" {{\n  rankdir=LR;\n", st.name);
+    for gr in &st.graphs {
+        s.push_str(&crate::plan::dot(&gr.name, &gr.nodes, &[], &gr.sinks));
+    }
+    s.push_str("}\n");
+    print!("{s}");
+    EXIT_OK
+}
+
+fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
+    let search = SearchPath::new(&g.models, None);
+    let mut out = String::from("search path:\n");
+    for r in &search.roots {
+        out.push_str(&format!("  {}\n", r.describe()));
+    }
+    out.push('\n');
+    let mut code = EXIT_OK;
+    for id in search.all_ids() {
+        if prefix.is_some_and(|p| !id.starts_with(p)) {
+            continue;
+        }
+        let (world, diags) = loader::load_module(&id, &search);
+        let loc = search.locate(&id);
+        let place = loc.first().map(|l| l.display.clone()).unwrap_or_default();
+        let Some(m) = world.models.get(&id) else {
+            out.push_str(&format!("{id}  ({place})\n  error: {}\n\n", diags.first().map(|d| d.message.as_str()).unwrap_or("cannot load")));
+            code = EXIT_STUDY;
+            continue;
+        };
+        let title = m.item.title.as_ref().map(|t| t.value.as_str()).unwrap_or("");
+        out.push_str(&format!("{id}  {title}\n  from {place}\n"));
+        for mem in &m.item.members {
+            match mem {
+                crate::syntax::ast::ModelMember::Input { name, unit, default } => {
+                    let d = default.as_ref().map(|e| format!(" = {}", world.sources.text(e.span))).unwrap_or_default();
+                    out.push_str(&format!("  in  {}: {}{d}\n", name.name, world.sources.text(unit.span)));
+                }
+                crate::syntax::ast::ModelMember::Output { name, unit } => {
+                    out.push_str(&format!("  out {}: {}\n", name.name, world.sources.text(unit.span)));
+                }
+                _ => {}
+            }
+        }
+        out.push('\n');
+    }
+    print!("{out}");
+    code
+}
+
+fn cmd_units() -> u8 {
+    let mut out = String::from("unit symbols (SI prefixes apply where marked *):\n");
+    for (s, p) in crate::units::all_symbols() {
+        out.push_str(&format!("  {s}{}\n", if p { " *" } else { "" }));
+    }
+    out.push_str("\nprefixes: Y Z E P T G M k h da d c m µ (or u) n p f\nfunctions: ");
+    out.push_str(&crate::compile::builtin_names().join(", "));
+    out.push('\n');
+    print!("{out}");
+    EXIT_OK
+}
+
+fn cmd_disasm(g: &Global, file: &Path, which: Option<&str>) -> u8 {
+    let (_w, st) = match load_and_check(g, file, which) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let Some(st) = st else {
+        eprintln!("error: {} defines no study", file.display());
+        return EXIT_STUDY;
+    };
+    for p in &st.programs {
+        println!("## pipeline {} / geometry {}\n{}", p.pipeline, p.geometry, p.disassemble());
+    }
+    EXIT_OK
+}

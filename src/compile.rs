@@ -1,0 +1,770 @@
+//! Checking and compiling expressions in one pass: every expression gets a type (a dimension,
+//! `bool`, or the polymorphic literal zero) and a variability, and becomes register code.
+//!
+//! Variability orders how often a value changes: constant < per design < per leg < per step.
+//! Constants fold at compile time (with the same `f64` operations the VM would run, so
+//! results are bit-identical); everything else is emitted into the code list of its
+//! variability, which is how per-design work is hoisted out of the step loop.
+
+use std::collections::HashMap;
+
+use crate::atmosphere::{self, Atmosphere};
+use crate::diag::{Diagnostic, FileId, Span};
+use crate::syntax::ast::{self, BinOp, Expr, ExprKind, Ident, UnOp, UnitExpr, UnitKind};
+use crate::units::{self, Dim, Ratio, Unit};
+use crate::vm::{self, Bin, Op, Un};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Var {
+    Const = 0,
+    Design = 1,
+    Leg = 2,
+    Step = 3,
+}
+
+impl Var {
+    pub fn name(self) -> &'static str {
+        match self {
+            Var::Const => "constant",
+            Var::Design => "per design",
+            Var::Leg => "per leg",
+            Var::Step => "per step",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Ty {
+    Num(Dim),
+    Bool,
+    /// A plain `0`: zero in any unit, so `if x <= 0 then 0 else x` needs no unit on the zeros.
+    Zero,
+}
+
+impl Ty {
+    fn show(&self) -> String {
+        match self {
+            Ty::Num(d) => d.to_string(),
+            Ty::Bool => "bool".into(),
+            Ty::Zero => "0 (any dimension)".into(),
+        }
+    }
+    fn dim(&self) -> Option<Dim> {
+        match self {
+            Ty::Num(d) => Some(*d),
+            Ty::Zero => Some(Dim::NONE),
+            Ty::Bool => None,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Operand {
+    Const(f64),
+    Slot(u32),
+}
+
+/// A checked, compiled value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Val {
+    pub ty: Ty,
+    pub var: Var,
+    pub op: Operand,
+}
+
+impl Val {
+    pub fn constant(ty: Ty, v: f64) -> Val {
+        Val { ty, var: Var::Const, op: Operand::Const(v) }
+    }
+    pub fn const_value(&self) -> Option<f64> {
+        match self.op {
+            Operand::Const(v) => Some(v),
+            Operand::Slot(_) => None,
+        }
+    }
+}
+
+/// A deliberate dimension departure, written `expr as UNIT because "reason"`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Departure {
+    pub span: Span,
+    pub from: Dim,
+    pub to: Dim,
+    pub reason: String,
+}
+
+/// Names visible to an expression.
+#[derive(Default, Clone)]
+pub struct Scope {
+    /// Bare names.
+    pub locals: HashMap<String, Val>,
+    /// `prefix.name`: geometry, leg, stages, state.
+    pub groups: HashMap<String, HashMap<String, Val>>,
+    /// Atmosphere names, for `name.quantity(h)` calls.
+    pub atmospheres: HashMap<String, usize>,
+    /// What the bare names are, for messages ("model input", "geometry parameter").
+    pub what: &'static str,
+}
+
+/// Register code under construction.
+pub struct Builder {
+    pub init: Vec<f64>,
+    pub var_of: Vec<Var>,
+    pub names: Vec<String>,
+    pub code: [Vec<Op>; 3],
+    consts: HashMap<u64, u32>,
+    pub diags: Vec<Diagnostic>,
+    pub departures: Vec<Departure>,
+    pub atmospheres: Vec<Atmosphere>,
+}
+
+impl Default for Builder {
+    fn default() -> Self {
+        Builder::new(Vec::new())
+    }
+}
+
+impl Builder {
+    pub fn new(atmospheres: Vec<Atmosphere>) -> Builder {
+        Builder {
+            init: Vec::new(),
+            var_of: Vec::new(),
+            names: Vec::new(),
+            code: [Vec::new(), Vec::new(), Vec::new()],
+            consts: HashMap::new(),
+            diags: Vec::new(),
+            departures: Vec::new(),
+            atmospheres,
+        }
+    }
+
+    /// A slot set from outside (leg quantities, states, swept parameters).
+    pub fn input_slot(&mut self, name: &str, var: Var) -> u32 {
+        self.init.push(f64::NAN);
+        self.var_of.push(var);
+        self.names.push(name.to_string());
+        (self.init.len() - 1) as u32
+    }
+
+    fn temp(&mut self, var: Var) -> u32 {
+        self.input_slot("", var)
+    }
+
+    pub fn const_slot(&mut self, v: f64) -> u32 {
+        let key = v.to_bits();
+        if let Some(&s) = self.consts.get(&key) {
+            return s;
+        }
+        self.init.push(v);
+        self.var_of.push(Var::Const);
+        self.names.push(format!("{v:?}"));
+        let s = (self.init.len() - 1) as u32;
+        self.consts.insert(key, s);
+        s
+    }
+
+    /// The slot holding `v` (materialising constants).
+    pub fn slot(&mut self, v: Val) -> u32 {
+        match v.op {
+            Operand::Slot(s) => s,
+            Operand::Const(c) => self.const_slot(c),
+        }
+    }
+
+    /// Names a slot for disassembly (the first name wins).
+    pub fn name_slot(&mut self, v: Val, name: &str) {
+        if let Operand::Slot(s) = v.op {
+            if self.names[s as usize].is_empty() {
+                self.names[s as usize] = name.to_string();
+            }
+        }
+    }
+
+    fn emit(&mut self, var: Var, op: Op) {
+        debug_assert!(var != Var::Const);
+        self.code[var as usize - 1].push(op);
+    }
+
+    pub fn un(&mut self, f: Un, a: Val, ty: Ty) -> Val {
+        if let Operand::Const(x) = a.op {
+            return Val::constant(ty, vm::un(f, x));
+        }
+        let d = self.temp(a.var);
+        let sa = self.slot(a);
+        self.emit(a.var, Op::Un(f, d, sa));
+        Val { ty, var: a.var, op: Operand::Slot(d) }
+    }
+
+    pub fn bin(&mut self, f: Bin, a: Val, b: Val, ty: Ty) -> Val {
+        if let (Operand::Const(x), Operand::Const(y)) = (a.op, b.op) {
+            return Val::constant(ty, vm::bin(f, x, y));
+        }
+        let var = a.var.max(b.var);
+        let (sa, sb) = (self.slot(a), self.slot(b));
+        let d = self.temp(var);
+        self.emit(var, Op::Bin(f, d, sa, sb));
+        Val { ty, var, op: Operand::Slot(d) }
+    }
+
+    fn select(&mut self, c: Val, t: Val, e: Val, ty: Ty) -> Val {
+        if let Some(cv) = c.const_value() {
+            let chosen = if cv != 0.0 { t } else { e };
+            return Val { ty, ..chosen };
+        }
+        let var = c.var.max(t.var).max(e.var);
+        let (sc, st, se) = (self.slot(c), self.slot(t), self.slot(e));
+        let d = self.temp(var);
+        self.emit(var, Op::Select(d, sc, st, se));
+        Val { ty, var, op: Operand::Slot(d) }
+    }
+
+    fn atmo(&mut self, atm: usize, q: usize, h: Val) -> Val {
+        let ty = Ty::Num(atmosphere::quantity_dim(q));
+        if let Some(hv) = h.const_value() {
+            return Val::constant(ty, self.atmospheres[atm].eval(q, hv));
+        }
+        let sh = self.slot(h);
+        let d = self.temp(h.var);
+        self.emit(h.var, Op::Atmo(d, atm as u16, q as u16, sh));
+        Val { ty, var: h.var, op: Operand::Slot(d) }
+    }
+
+    pub fn error(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    // ------------------------------------------------------------ units
+
+    pub fn unit(&mut self, u: &UnitExpr) -> Option<Unit> {
+        match unit_value(u) {
+            Ok(v) => Some(v),
+            Err(d) => {
+                self.error(d);
+                None
+            }
+        }
+    }
+
+    // ------------------------------------------------------------ expressions
+
+    /// Checks and compiles `e`. `None` when an error was reported (already in `diags`).
+    pub fn expr(&mut self, e: &Expr, scope: &Scope) -> Option<Val> {
+        match &e.kind {
+            ExprKind::Number { value, unit, .. } => {
+                let Some(u) = unit else {
+                    return Some(Val::constant(if *value == 0.0 { Ty::Zero } else { Ty::Num(Dim::NONE) }, *value));
+                };
+                let un = self.unit(u)?;
+                Some(Val::constant(Ty::Num(un.dim), value * un.scale + un.offset))
+            }
+            ExprKind::Bool(b) => Some(Val::constant(Ty::Bool, if *b { 1.0 } else { 0.0 })),
+            ExprKind::Path(parts) => self.lookup(parts, scope, e.span),
+            ExprKind::Call { callee, args } => self.call(callee, args, scope, e.span),
+            ExprKind::Unary(op, a) => {
+                let v = self.expr(a, scope)?;
+                match op {
+                    UnOp::Neg => {
+                        if v.ty == Ty::Bool {
+                            self.error(mismatch("E0301", "`-` needs a number", e.span, &v.ty, None));
+                            return None;
+                        }
+                        Some(self.un(Un::Neg, v, v.ty))
+                    }
+                    UnOp::Not => {
+                        if v.ty != Ty::Bool {
+                            self.error(mismatch("E0302", "`not` needs a condition (bool)", a.span, &v.ty, None));
+                            return None;
+                        }
+                        Some(self.un(Un::Not, v, Ty::Bool))
+                    }
+                }
+            }
+            ExprKind::Binary(op, a, b) => self.binary(*op, a, b, scope, e.span),
+            ExprKind::If(c, t, f) => {
+                let cv = self.expr(c, scope);
+                let tv = self.expr(t, scope);
+                let fv = self.expr(f, scope);
+                let (cv, tv, fv) = (cv?, tv?, fv?);
+                if cv.ty != Ty::Bool {
+                    self.error(mismatch("E0303", "the condition of `if` must be a comparison or bool", c.span, &cv.ty, None));
+                    return None;
+                }
+                let ty = match unify(&tv.ty, &fv.ty) {
+                    Some(t) => t,
+                    None => {
+                        self.error(
+                            Diagnostic::error("E0304", "the branches of `if` have different dimensions")
+                                .at(t.span)
+                                .label(format!("this is {}", tv.ty.show()))
+                                .note(f.span, format!("this is {}", fv.ty.show()))
+                                .hint("both branches must have the same unit dimension"),
+                        );
+                        return None;
+                    }
+                };
+                Some(self.select(cv, tv, fv, ty))
+            }
+            ExprKind::Departure { expr, unit, reason } => {
+                let v = self.expr(expr, scope)?;
+                let u = self.unit(unit)?;
+                if u.scale != 1.0 || u.offset != 0.0 {
+                    self.error(
+                        Diagnostic::error("E0305", "a departure must name a coherent SI unit")
+                            .at(unit.span)
+                            .label(format!("this unit has scale {}", u.scale))
+                            .hint("departures relabel a dimension without converting the value: use m, kg, s, N, W, J, 1, ..."),
+                    );
+                    return None;
+                }
+                let from = v.ty.dim().unwrap_or(Dim::NONE);
+                if from == u.dim {
+                    self.error(
+                        Diagnostic::error("E0306", "this departure changes nothing")
+                            .at(e.span)
+                            .label(format!("the expression already is {}", u.dim))
+                            .hint("remove `as ... because ...`: departures are for real dimension mismatches only"),
+                    );
+                }
+                if reason.value.trim().is_empty() {
+                    self.error(Diagnostic::error("E0307", "a departure needs a reason").at(reason.span).hint("say why the printed formula mixes dimensions"));
+                }
+                if !self.departures.iter().any(|d| d.span == e.span) {
+                    self.departures.push(Departure { span: e.span, from, to: u.dim, reason: reason.value.clone() });
+                }
+                Some(Val { ty: Ty::Num(u.dim), ..v })
+            }
+        }
+    }
+
+    fn lookup(&mut self, parts: &[Ident], scope: &Scope, span: Span) -> Option<Val> {
+        let first = &parts[0];
+        if parts.len() == 1 {
+            if let Some(v) = scope.locals.get(&first.name) {
+                return Some(*v);
+            }
+            if first.name == "pi" || first.name == "π" {
+                return Some(Val::constant(Ty::Num(Dim::NONE), std::f64::consts::PI));
+            }
+            let mut d = Diagnostic::error("E0310", format!("unknown name `{}`", first.name)).at(span).label("not defined here");
+            let cands: Vec<&String> = scope.locals.keys().collect();
+            if let Some(s) = closest(&first.name, cands.into_iter()) {
+                d = d.hint(format!("did you mean `{s}`?"));
+            } else if units::lookup_unit(&first.name).is_some() {
+                d = d.hint(format!("`{}` is a unit: units follow a number, as in `1 {}`", first.name, first.name));
+            } else if !scope.groups.is_empty() {
+                let mut g: Vec<&String> = scope.groups.keys().collect();
+                g.sort();
+                d = d.hint(format!("{} names: {}; qualified names: {}", scope.what, sorted_keys(&scope.locals), g.iter().map(|s| format!("{s}.*")).collect::<Vec<_>>().join(", ")));
+            }
+            self.error(d);
+            return None;
+        }
+        if parts.len() == 2 {
+            if let Some(g) = scope.groups.get(&first.name) {
+                if let Some(v) = g.get(&parts[1].name) {
+                    return Some(*v);
+                }
+                let mut d = Diagnostic::error("E0311", format!("`{}` has no `{}`", first.name, parts[1].name)).at(parts[1].span).label("not found");
+                d = match closest(&parts[1].name, g.keys()) {
+                    Some(s) => d.hint(format!("did you mean `{}.{s}`?", first.name)),
+                    None => d.hint(format!("`{}` has: {}", first.name, sorted_keys(g))),
+                };
+                self.error(d);
+                return None;
+            }
+        }
+        let mut d = Diagnostic::error("E0312", format!("unknown name `{}`", ast::path_name(parts))).at(span);
+        let mut g: Vec<&String> = scope.groups.keys().collect();
+        g.sort();
+        if !g.is_empty() {
+            d = d.hint(format!("qualified names start with one of: {}", g.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")));
+        }
+        self.error(d);
+        None
+    }
+
+    fn binary(&mut self, op: BinOp, a: &Expr, b: &Expr, scope: &Scope, span: Span) -> Option<Val> {
+        let av = self.expr(a, scope);
+        let bv = self.expr(b, scope);
+        let (av, bv) = (av?, bv?);
+        use BinOp::*;
+        match op {
+            And | Or => {
+                for (v, x) in [(&av, a), (&bv, b)] {
+                    if v.ty != Ty::Bool {
+                        self.error(mismatch("E0313", &format!("`{}` needs conditions on both sides", op.symbol()), x.span, &v.ty, None));
+                        return None;
+                    }
+                }
+                Some(self.bin(if op == And { Bin::And } else { Bin::Or }, av, bv, Ty::Bool))
+            }
+            Add | Sub | Lt | Le | Gt | Ge | Eq | Ne => {
+                if av.ty == Ty::Bool || bv.ty == Ty::Bool {
+                    if matches!(op, Eq | Ne) && av.ty == bv.ty {
+                        return Some(self.bin(if op == Eq { Bin::Eq } else { Bin::Ne }, av, bv, Ty::Bool));
+                    }
+                    let (bad, sp) = if av.ty == Ty::Bool { (av, a.span) } else { (bv, b.span) };
+                    self.error(mismatch("E0314", &format!("`{}` needs numbers", op.symbol()), sp, &bad.ty, None));
+                    return None;
+                }
+                let Some(ty) = unify(&av.ty, &bv.ty) else {
+                    self.error(
+                        Diagnostic::error("E0315", format!("dimension mismatch: `{}` of {} and {}", op.symbol(), av.ty.show(), bv.ty.show()))
+                            .at(span)
+                            .label(format!("left is {}, right is {}", av.ty.show(), bv.ty.show()))
+                            .note(a.span, format!("left: {}", av.ty.show()))
+                            .note(b.span, format!("right: {}", bv.ty.show()))
+                            .hint("both sides must have the same dimension; if the printed formula really mixes them, write `(...) as UNIT because \"reason\"`"),
+                    );
+                    return None;
+                };
+                let f = match op {
+                    Add => Bin::Add,
+                    Sub => Bin::Sub,
+                    Lt => Bin::Lt,
+                    Le => Bin::Le,
+                    Gt => Bin::Gt,
+                    Ge => Bin::Ge,
+                    Eq => Bin::Eq,
+                    _ => Bin::Ne,
+                };
+                let out = if matches!(op, Add | Sub) { ty } else { Ty::Bool };
+                Some(self.bin(f, av, bv, out))
+            }
+            Mul | Div => {
+                let (Some(da), Some(db)) = (av.ty.dim(), bv.ty.dim()) else {
+                    let (bad, sp) = if av.ty == Ty::Bool { (av, a.span) } else { (bv, b.span) };
+                    self.error(mismatch("E0314", &format!("`{}` needs numbers", op.symbol()), sp, &bad.ty, None));
+                    return None;
+                };
+                let d = if op == Mul { da.mul(&db) } else { da.div(&db) };
+                let Some(d) = d else {
+                    self.error(Diagnostic::error("E0316", "dimension exponent overflow").at(span));
+                    return None;
+                };
+                Some(self.bin(if op == Mul { Bin::Mul } else { Bin::Div }, av, bv, Ty::Num(d)))
+            }
+            Pow => {
+                let Some(da) = av.ty.dim() else {
+                    self.error(mismatch("E0314", "`^` needs a number", a.span, &av.ty, None));
+                    return None;
+                };
+                match bv.ty.dim() {
+                    Some(d) if d.is_none() => {}
+                    _ => {
+                        self.error(mismatch("E0317", "an exponent must be dimensionless", b.span, &bv.ty, Some("write the exponent as a plain number")));
+                        return None;
+                    }
+                }
+                let ty = if da.is_none() {
+                    Ty::Num(Dim::NONE)
+                } else {
+                    let Some(ev) = bv.const_value() else {
+                        self.error(
+                            Diagnostic::error("E0318", format!("the exponent of a dimensioned base ({da}) must be a constant"))
+                                .at(b.span)
+                                .label(format!("this is {}", bv.var.name()))
+                                .hint("the dimension of x^y depends on y, so y must be known when the model is checked"),
+                        );
+                        return None;
+                    };
+                    let Some(r) = Ratio::from_f64(ev) else {
+                        self.error(Diagnostic::error("E0319", format!("exponent {ev} of a dimensioned base is not a simple fraction")).at(b.span));
+                        return None;
+                    };
+                    match da.pow(r) {
+                        Some(d) => Ty::Num(d),
+                        None => {
+                            self.error(Diagnostic::error("E0316", "dimension exponent overflow").at(span));
+                            return None;
+                        }
+                    }
+                };
+                Some(self.bin(Bin::Pow, av, bv, ty))
+            }
+        }
+    }
+
+    fn call(&mut self, callee: &[Ident], args: &[Expr], scope: &Scope, span: Span) -> Option<Val> {
+        // `atmosphere.quantity(h)`
+        if callee.len() == 2 {
+            if let Some(&atm) = scope.atmospheres.get(&callee[0].name) {
+                let Some(q) = atmosphere::quantity_index(&callee[1].name) else {
+                    let names: Vec<&str> = atmosphere::QUANTITIES.iter().map(|q| q.0).collect();
+                    self.error(
+                        Diagnostic::error("E0320", format!("atmosphere `{}` has no quantity `{}`", callee[0].name, callee[1].name))
+                            .at(callee[1].span)
+                            .hint(format!("quantities: {}", names.join(", "))),
+                    );
+                    return None;
+                };
+                if args.len() != 1 {
+                    self.error(arity(span, &format!("{}.{}", callee[0].name, callee[1].name), "1 (the altitude)", args.len()));
+                    return None;
+                }
+                let h = self.expr(&args[0], scope)?;
+                if h.ty.dim() != Some(Dim::base(0)) {
+                    self.error(mismatch("E0321", "an atmosphere is evaluated at an altitude (a length)", args[0].span, &h.ty, Some("write the altitude with a length unit, e.g. `76.2 m` or `250 ft`")));
+                    return None;
+                }
+                if !self.atmospheres[atm].has(q) {
+                    self.error(Diagnostic::error("E0322", format!("atmosphere `{}` has no column for `{}`", callee[0].name, atmosphere::QUANTITIES[q].0)).at(span));
+                    return None;
+                }
+                return Some(self.atmo(atm, q, h));
+            }
+        }
+        let name = ast::path_name(callee);
+        let vals: Vec<Option<Val>> = args.iter().map(|a| self.expr(a, scope)).collect();
+        let Some(info) = builtin(&name) else {
+            let all: Vec<String> = BUILTINS.iter().map(|b| b.0.to_string()).collect();
+            let mut d = Diagnostic::error("E0323", format!("unknown function `{name}`")).at(callee[0].span.to(callee[callee.len() - 1].span));
+            d = match closest(&name, all.iter()) {
+                Some(s) => d.hint(format!("did you mean `{s}`?")),
+                None => d.hint(format!("functions: {}", all.join(", "))),
+            };
+            self.error(d);
+            return None;
+        };
+        let vals: Vec<Val> = vals.into_iter().collect::<Option<Vec<_>>>()?;
+        let (fname, kind) = (info.0, info.1);
+        let want = match kind {
+            F::Un(..) | F::IsNan => 1,
+            F::Bin(..) => 2,
+            F::Clamp => 3,
+            F::MinMax(..) => usize::MAX,
+        };
+        if (want == usize::MAX && vals.len() < 2) || (want != usize::MAX && vals.len() != want) {
+            self.error(arity(span, fname, &if want == usize::MAX { "2 or more".to_string() } else { want.to_string() }, vals.len()));
+            return None;
+        }
+        for (v, a) in vals.iter().zip(args) {
+            if v.ty == Ty::Bool && !matches!(kind, F::IsNan) {
+                self.error(mismatch("E0324", &format!("`{fname}` needs numbers"), a.span, &v.ty, None));
+                return None;
+            }
+        }
+        let dim_of = |v: &Val| v.ty.dim().unwrap_or(Dim::NONE);
+        match kind {
+            F::Un(f, rule) => {
+                let v = vals[0];
+                let d = dim_of(&v);
+                let ty = match rule {
+                    DimRule::Same => v.ty,
+                    DimRule::Root(n) => Ty::Num(d.pow(Ratio::new(1, n).unwrap()).unwrap_or(d)),
+                    DimRule::Dimensionless => {
+                        if !d.is_none() {
+                            let hint = if matches!(fname, "sin" | "cos" | "tan") {
+                                "angles are dimensionless: write `30 deg` or a plain number of radians"
+                            } else {
+                                "transcendental functions take plain numbers"
+                            };
+                            self.error(mismatch("E0325", &format!("`{fname}` needs a dimensionless argument"), args[0].span, &v.ty, Some(hint)));
+                            return None;
+                        }
+                        Ty::Num(Dim::NONE)
+                    }
+                };
+                Some(self.un(f, v, ty))
+            }
+            F::IsNan => Some(self.un(Un::IsNan, vals[0], Ty::Bool)),
+            F::Bin(f, rule) => {
+                let (a, b) = (vals[0], vals[1]);
+                let Some(t) = unify(&a.ty, &b.ty) else {
+                    self.error(
+                        Diagnostic::error("E0326", format!("`{fname}` needs two arguments of the same dimension"))
+                            .at(args[0].span)
+                            .label(a.ty.show())
+                            .note(args[1].span, b.ty.show()),
+                    );
+                    return None;
+                };
+                let ty = match rule {
+                    DimRule::Dimensionless => Ty::Num(Dim::NONE),
+                    _ => t,
+                };
+                Some(self.bin(f, a, b, ty))
+            }
+            F::MinMax(f) => {
+                let mut acc = vals[0];
+                for (i, v) in vals.iter().enumerate().skip(1) {
+                    let Some(t) = unify(&acc.ty, &v.ty) else {
+                        self.error(
+                            Diagnostic::error("E0326", format!("`{fname}` needs arguments of one dimension"))
+                                .at(args[0].span)
+                                .label(vals[0].ty.show())
+                                .note(args[i].span, v.ty.show()),
+                        );
+                        return None;
+                    };
+                    acc = self.bin(f, acc, *v, t);
+                }
+                Some(acc)
+            }
+            F::Clamp => {
+                let (x, lo, hi) = (vals[0], vals[1], vals[2]);
+                let Some(t) = unify(&x.ty, &lo.ty).and_then(|t| unify(&t, &hi.ty)) else {
+                    self.error(Diagnostic::error("E0326", "`clamp(x, lo, hi)` needs arguments of one dimension").at(span));
+                    return None;
+                };
+                let m = self.bin(Bin::Max, x, lo, t);
+                Some(self.bin(Bin::Min, m, hi, t))
+            }
+        }
+    }
+}
+
+fn unify(a: &Ty, b: &Ty) -> Option<Ty> {
+    match (a, b) {
+        (Ty::Zero, Ty::Zero) => Some(Ty::Zero),
+        (Ty::Zero, t @ Ty::Num(_)) | (t @ Ty::Num(_), Ty::Zero) => Some(*t),
+        (Ty::Num(x), Ty::Num(y)) if x == y => Some(Ty::Num(*x)),
+        (Ty::Bool, Ty::Bool) => Some(Ty::Bool),
+        _ => None,
+    }
+}
+
+/// Whether a value of type `t` may be used where dimension `want` is declared.
+pub fn fits(t: &Ty, want: &Dim) -> bool {
+    match t {
+        Ty::Zero => true,
+        Ty::Num(d) => d == want,
+        Ty::Bool => false,
+    }
+}
+
+pub fn show_ty(t: &Ty) -> String {
+    t.show()
+}
+
+fn mismatch(code: &'static str, msg: &str, span: Span, found: &Ty, hint: Option<&str>) -> Diagnostic {
+    let d = Diagnostic::error(code, msg.to_string()).at(span).label(format!("this is {}", found.show()));
+    match hint {
+        Some(h) => d.hint(h.to_string()),
+        None => d,
+    }
+}
+
+fn arity(span: Span, name: &str, want: &str, got: usize) -> Diagnostic {
+    Diagnostic::error("E0327", format!("`{name}` takes {want} argument{}, found {got}", if want == "1" { "" } else { "s" })).at(span)
+}
+
+fn sorted_keys(m: &HashMap<String, Val>) -> String {
+    let mut k: Vec<&str> = m.keys().map(|s| s.as_str()).collect();
+    k.sort();
+    if k.is_empty() {
+        "(none)".into()
+    } else {
+        k.join(", ")
+    }
+}
+
+pub fn closest<'a>(name: &str, cands: impl Iterator<Item = &'a String>) -> Option<String> {
+    let limit = if name.chars().count() <= 3 { 1 } else { 2 };
+    cands
+        .map(|c| (units::edit_distance(name, c), c))
+        .filter(|(d, _)| *d <= limit)
+        .min()
+        .map(|(_, c)| c.clone())
+}
+
+#[derive(Clone, Copy)]
+enum DimRule {
+    Same,
+    Root(i64),
+    Dimensionless,
+}
+
+#[derive(Clone, Copy)]
+enum F {
+    Un(Un, DimRule),
+    Bin(Bin, DimRule),
+    MinMax(Bin),
+    Clamp,
+    IsNan,
+}
+
+/// Built-in functions and the dimension rule of each (documented in GRAMMAR.md).
+static BUILTINS: &[(&str, F)] = &[
+    ("sqrt", F::Un(Un::Sqrt, DimRule::Root(2))),
+    ("cbrt", F::Un(Un::Cbrt, DimRule::Root(3))),
+    ("abs", F::Un(Un::Abs, DimRule::Same)),
+    ("sign", F::Un(Un::Sign, DimRule::Dimensionless)),
+    ("floor", F::Un(Un::Floor, DimRule::Dimensionless)),
+    ("ceil", F::Un(Un::Ceil, DimRule::Dimensionless)),
+    ("round", F::Un(Un::Round, DimRule::Dimensionless)),
+    ("sin", F::Un(Un::Sin, DimRule::Dimensionless)),
+    ("cos", F::Un(Un::Cos, DimRule::Dimensionless)),
+    ("tan", F::Un(Un::Tan, DimRule::Dimensionless)),
+    ("asin", F::Un(Un::Asin, DimRule::Dimensionless)),
+    ("acos", F::Un(Un::Acos, DimRule::Dimensionless)),
+    ("atan", F::Un(Un::Atan, DimRule::Dimensionless)),
+    ("exp", F::Un(Un::Exp, DimRule::Dimensionless)),
+    ("ln", F::Un(Un::Ln, DimRule::Dimensionless)),
+    ("log10", F::Un(Un::Log10, DimRule::Dimensionless)),
+    ("sind", F::Un(Un::Sind, DimRule::Dimensionless)),
+    ("cosd", F::Un(Un::Cosd, DimRule::Dimensionless)),
+    ("tand", F::Un(Un::Tand, DimRule::Dimensionless)),
+    ("atand", F::Un(Un::Atand, DimRule::Dimensionless)),
+    ("atan2", F::Bin(Bin::Atan2, DimRule::Dimensionless)),
+    ("hypot", F::Bin(Bin::Hypot, DimRule::Same)),
+    ("min", F::MinMax(Bin::Min)),
+    ("max", F::MinMax(Bin::Max)),
+    ("clamp", F::Clamp),
+    ("isnan", F::IsNan),
+];
+
+fn builtin(name: &str) -> Option<(&'static str, F)> {
+    BUILTINS.iter().find(|b| b.0 == name).map(|b| (b.0, b.1))
+}
+
+pub fn builtin_names() -> Vec<&'static str> {
+    BUILTINS.iter().map(|b| b.0).collect()
+}
+
+/// Converts a unit expression to its SI scale and dimension.
+pub fn unit_value(u: &UnitExpr) -> Result<Unit, Diagnostic> {
+    fn go(u: &UnitExpr, top: bool) -> Result<Unit, Diagnostic> {
+        let combine_err = |span| {
+            Diagnostic::error("E0331", "temperature scales with an offset (degC, degF) cannot be combined with other units")
+                .at(span)
+                .hint("use K for temperature differences and in compound units")
+        };
+        Ok(match &u.kind {
+            UnitKind::One => Unit::one(),
+            UnitKind::Symbol(s) => {
+                let Some(v) = units::lookup_unit(s) else {
+                    let mut d = Diagnostic::error("E0330", format!("unknown unit `{s}`")).at(u.span).label("not a unit rdaa knows");
+                    d = match units::suggest_unit(s) {
+                        Some(x) => d.hint(format!("did you mean `{x}`? (if `{s}` is a name, write `(value) / {s}` or put the unit in brackets)")),
+                        None => d.hint(format!("see `rdaa units` for the list; if `{s}` is a name, a unit directly after a number swallows `/ {s}`: write `(2 m) / {s}`")),
+                    };
+                    return Err(d);
+                };
+                if v.offset != 0.0 && !top {
+                    return Err(combine_err(u.span));
+                }
+                v
+            }
+            UnitKind::Pow(b, r) => {
+                let b = go(b, false)?;
+                let d = b.dim.pow(*r).ok_or_else(|| Diagnostic::error("E0316", "dimension exponent overflow").at(u.span))?;
+                Unit { dim: d, scale: b.scale.powf(r.to_f64()), offset: 0.0 }
+            }
+            UnitKind::Mul(a, b) | UnitKind::Div(a, b) => {
+                let (x, y) = (go(a, false)?, go(b, false)?);
+                let div = matches!(u.kind, UnitKind::Div(..));
+                let d = if div { x.dim.div(&y.dim) } else { x.dim.mul(&y.dim) };
+                let d = d.ok_or_else(|| Diagnostic::error("E0316", "dimension exponent overflow").at(u.span))?;
+                Unit { dim: d, scale: if div { x.scale / y.scale } else { x.scale * y.scale }, offset: 0.0 }
+            }
+        })
+    }
+    go(u, true)
+}
+
+/// Parses unit text from outside the language (CSV headers): `kg/m^3`, `Pa*s`, `degC`.
+pub fn parse_unit_text(text: &str) -> Result<Unit, String> {
+    let e = crate::syntax::parse_unit(FileId(u32::MAX), text).map_err(|_| format!("`{text}` is not a unit expression"))?;
+    unit_value(&e).map_err(|d| d.message)
+}

@@ -1,0 +1,204 @@
+//! Diagnostics: our own type, rendered to text only at the edge (the CLI and the tests).
+//!
+//! Spans are byte ranges into a source held by [`Sources`]; line and column are computed
+//! only when a diagnostic is rendered, counting characters (not bytes) so that `ρ`, `µm`
+//! or `°` underline correctly.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Index of a source text in [`Sources`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct FileId(pub u32);
+
+/// A byte range in one source file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Span {
+    pub file: FileId,
+    pub start: u32,
+    pub end: u32,
+}
+
+impl Span {
+    pub fn new(file: FileId, start: usize, end: usize) -> Span {
+        Span { file, start: start as u32, end: end.max(start) as u32 }
+    }
+    /// The smallest span covering both.
+    pub fn to(self, other: Span) -> Span {
+        if self.file != other.file {
+            return self;
+        }
+        Span { file: self.file, start: self.start.min(other.start), end: self.end.max(other.end) }
+    }
+}
+
+/// One loaded source text.
+#[derive(Debug)]
+pub struct SourceFile {
+    /// The name shown to users: a path relative to where rdaa was started, or `<builtin>/...`.
+    pub name: String,
+    pub path: Option<PathBuf>,
+    pub text: String,
+}
+
+/// Every source text the run has read, so diagnostics can point into any of them.
+#[derive(Debug, Default)]
+pub struct Sources {
+    files: Vec<SourceFile>,
+}
+
+impl Sources {
+    pub fn add(&mut self, name: String, path: Option<PathBuf>, text: String) -> FileId {
+        self.files.push(SourceFile { name, path, text });
+        FileId(self.files.len() as u32 - 1)
+    }
+    pub fn get(&self, id: FileId) -> &SourceFile {
+        &self.files[id.0 as usize]
+    }
+    pub fn find_path(&self, path: &Path) -> Option<FileId> {
+        self.files
+            .iter()
+            .position(|f| f.path.as_deref() == Some(path))
+            .map(|i| FileId(i as u32))
+    }
+    pub fn text(&self, span: Span) -> &str {
+        let t = &self.get(span.file).text;
+        t.get(span.start as usize..span.end as usize).unwrap_or("")
+    }
+    /// 1-based line and character column of a byte offset.
+    pub fn line_col(&self, file: FileId, offset: u32) -> (usize, usize) {
+        let text = &self.get(file).text;
+        let offset = floor_char_boundary(text, offset as usize);
+        let before = &text[..offset];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+        let col = text[line_start..offset].chars().count() + 1;
+        (line, col)
+    }
+}
+
+fn floor_char_boundary(text: &str, mut i: usize) -> usize {
+    i = i.min(text.len());
+    while !text.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+/// A problem found in the user's input, with everything needed to explain it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    /// Stable code, e.g. `E0301`; documented in GRAMMAR.md.
+    pub code: &'static str,
+    pub message: String,
+    pub span: Option<Span>,
+    /// Label under the primary span: what was expected or found there.
+    pub label: Option<String>,
+    /// Other places involved (the other end of a duplicate, the stages of a cycle).
+    pub notes: Vec<(Span, String)>,
+    pub hint: Option<String>,
+}
+
+impl Diagnostic {
+    pub fn error(code: &'static str, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            severity: Severity::Error,
+            code,
+            message: message.into(),
+            span: None,
+            label: None,
+            notes: Vec::new(),
+            hint: None,
+        }
+    }
+    pub fn at(mut self, span: Span) -> Self {
+        self.span = Some(span);
+        self
+    }
+    pub fn label(mut self, label: impl Into<String>) -> Self {
+        self.label = Some(label.into());
+        self
+    }
+    pub fn note(mut self, span: Span, text: impl Into<String>) -> Self {
+        self.notes.push((span, text.into()));
+        self
+    }
+    pub fn hint(mut self, hint: impl Into<String>) -> Self {
+        self.hint = Some(hint.into());
+        self
+    }
+}
+
+/// Renders diagnostics as plain text: `error[E0301]: message`, the location, the source line
+/// with the span underlined, the label, notes and the hint.
+pub fn render(sources: &Sources, diags: &[Diagnostic]) -> String {
+    let mut out = String::new();
+    for d in diags {
+        render_one(sources, d, &mut out);
+    }
+    let errors = diags.iter().filter(|d| d.severity == Severity::Error).count();
+    if errors > 0 {
+        let _ = writeln!(out, "{} error{} found", errors, if errors == 1 { "" } else { "s" });
+    }
+    out
+}
+
+fn render_one(sources: &Sources, d: &Diagnostic, out: &mut String) {
+    let sev = match d.severity {
+        Severity::Error => "error",
+        Severity::Warning => "warning",
+    };
+    let _ = writeln!(out, "{sev}[{}]: {}", d.code, d.message);
+    if let Some(span) = d.span {
+        snippet(sources, span, d.label.as_deref(), '^', out);
+    } else if let Some(label) = &d.label {
+        let _ = writeln!(out, "  = {label}");
+    }
+    for (span, text) in &d.notes {
+        snippet(sources, *span, Some(text), '-', out);
+    }
+    if let Some(h) = &d.hint {
+        let _ = writeln!(out, "  = hint: {h}");
+    }
+    out.push('\n');
+}
+
+fn snippet(sources: &Sources, span: Span, label: Option<&str>, mark: char, out: &mut String) {
+    let file = sources.get(span.file);
+    let (line, col) = sources.line_col(span.file, span.start);
+    let _ = writeln!(out, "  --> {}:{}:{}", file.name, line, col);
+    let text = &file.text;
+    let start = floor_char_boundary(text, span.start as usize);
+    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
+    let line_text: String = text[line_start..line_end]
+        .chars()
+        .map(|c| if c == '\t' { ' ' } else if c.is_control() { '?' } else { c })
+        .collect();
+    let end = floor_char_boundary(text, (span.end as usize).clamp(start, line_end));
+    let width = text[start..end].chars().count().max(1);
+    let gutter = line.to_string().len();
+    let _ = writeln!(out, "{:gutter$} |", "");
+    let shown: String = line_text.chars().take(200).collect();
+    let _ = writeln!(out, "{line} | {shown}");
+    let pad = " ".repeat(col - 1);
+    let marks: String = std::iter::repeat(mark).take(width.min(200)).collect();
+    match label {
+        Some(l) => {
+            let _ = writeln!(out, "{:gutter$} | {pad}{marks} {l}", "");
+        }
+        None => {
+            let _ = writeln!(out, "{:gutter$} | {pad}{marks}", "");
+        }
+    }
+}
+
+/// Every error of a phase at once; a phase returns `Err` only when it cannot go on.
+pub type Result<T> = std::result::Result<T, Vec<Diagnostic>>;

@@ -1,0 +1,171 @@
+//! Executing a checked study: each case (pipeline x geometry x mission) is stepped through
+//! its legs with explicit Euler. Cases run in parallel with rayon; each case is computed
+//! by one thread from start to end, and results are collected in case order, so the output
+//! bits do not depend on the thread count.
+
+use rayon::prelude::*;
+
+use crate::study::{MissionData, Program, Study};
+use crate::syntax::ast::Reduction;
+use crate::vm;
+
+/// Per-output reduction state.
+#[derive(Clone, Copy, Debug)]
+struct Acc {
+    first: f64,
+    last: f64,
+    sum: f64,
+    min: f64,
+    max: f64,
+    n: u64,
+}
+
+impl Acc {
+    const EMPTY: Acc = Acc { first: f64::NAN, last: f64::NAN, sum: 0.0, min: f64::NAN, max: f64::NAN, n: 0 };
+
+    #[inline(always)]
+    fn push(&mut self, v: f64, dt: f64, red: Reduction) {
+        match red {
+            Reduction::Last => self.last = v,
+            Reduction::First => {
+                if self.n == 0 {
+                    self.first = v;
+                }
+            }
+            Reduction::Sum | Reduction::Mean => self.sum += v,
+            Reduction::Integral => self.sum += v * dt,
+            Reduction::Min => {
+                if self.n == 0 || v < self.min || v.is_nan() {
+                    self.min = v;
+                }
+            }
+            Reduction::Max => {
+                if self.n == 0 || v > self.max || v.is_nan() {
+                    self.max = v;
+                }
+            }
+            Reduction::End => {}
+        }
+        self.n += 1;
+    }
+
+    fn value(&self, red: Reduction) -> f64 {
+        match red {
+            Reduction::Last => self.last,
+            Reduction::First => self.first,
+            Reduction::Sum | Reduction::Integral => self.sum,
+            Reduction::Mean => {
+                if self.n == 0 {
+                    f64::NAN
+                } else {
+                    self.sum / self.n as f64
+                }
+            }
+            Reduction::Min => self.min,
+            Reduction::Max => self.max,
+            Reduction::End => f64::NAN,
+        }
+    }
+}
+
+/// Results of one case: one row of output values (SI) per leg, and one for the mission.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseResult {
+    pub legs: Vec<Vec<f64>>,
+    pub mission: Vec<f64>,
+    pub steps: u64,
+}
+
+/// Number of steps of a leg and the length of its last step.
+pub fn steps_of(duration: f64, dt: f64) -> (u64, f64) {
+    let n = duration / dt;
+    let whole = n.round();
+    // Durations within rounding of a whole number of steps take exactly that many.
+    if (n - whole).abs() <= 1e-9 * n.max(1.0) {
+        (whole as u64, dt)
+    } else {
+        let k = n.ceil() as u64;
+        (k, duration - (k - 1) as f64 * dt)
+    }
+}
+
+/// Runs one program over one mission. `slots` is scratch space (reused across calls).
+pub fn run_case(p: &Program, m: &MissionData, dt: f64, slots: &mut Vec<f64>) -> CaseResult {
+    slots.clear();
+    slots.extend_from_slice(&p.init);
+    run_design(p, m, dt, slots)
+}
+
+/// Like [`run_case`] but with the slots already initialised (design inputs set).
+pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> CaseResult {
+    let atm = p.atmospheres.as_slice();
+    vm::run(&p.design_code, slots, atm);
+    for s in &p.states {
+        slots[s.slot as usize] = slots[s.init as usize];
+    }
+    let nout = p.outputs.len();
+    let mut mission_acc = vec![Acc::EMPTY; nout];
+    let mut legs = Vec::with_capacity(m.legs.len());
+    let mut total_steps = 0;
+    for leg in &m.legs {
+        for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
+            slots[*slot as usize] = v;
+        }
+        vm::run(&p.leg_code, slots, atm);
+        let mut acc = vec![Acc::EMPTY; nout];
+        let (n, last_dt) = steps_of(leg.duration, dt);
+        for k in 0..n {
+            let h = if k + 1 == n { last_dt } else { dt };
+            vm::run(&p.step_code, slots, atm);
+            for (i, o) in p.outputs.iter().enumerate() {
+                let v = slots[o.slot as usize];
+                acc[i].push(v, h, o.reduction);
+                mission_acc[i].push(v, h, o.reduction);
+            }
+            // Euler: every rate is read before any state changes.
+            for s in &p.states {
+                if let Some(r) = s.rate {
+                    let next = slots[s.slot as usize] + slots[r as usize] * h;
+                    slots[s.slot as usize] = next;
+                }
+            }
+        }
+        total_steps += n;
+        legs.push(finish(p, &acc, slots));
+    }
+    CaseResult { legs, mission: finish(p, &mission_acc, slots), steps: total_steps }
+}
+
+fn finish(p: &Program, acc: &[Acc], slots: &[f64]) -> Vec<f64> {
+    p.outputs
+        .iter()
+        .zip(acc)
+        .map(|(o, a)| match o.state {
+            Some(si) => slots[p.states[si].slot as usize],
+            None => a.value(o.reduction),
+        })
+        .collect()
+}
+
+/// Runs every case of the study, in parallel, results in case order.
+pub fn run_study(study: &Study) -> Vec<CaseResult> {
+    study
+        .cases
+        .par_iter()
+        .map_init(Vec::new, |slots, c| run_case(&study.programs[c.program], &study.missions[c.mission], study.step, slots))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::steps_of;
+
+    #[test]
+    fn whole_and_partial_steps() {
+        assert_eq!(steps_of(60.0, 1.0), (60, 1.0));
+        assert_eq!(steps_of(30.0, 1.0), (30, 1.0));
+        let (n, last) = steps_of(2.5, 1.0);
+        assert_eq!(n, 3);
+        assert!((last - 0.5).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,104 @@
+//! The stage graph of a pipeline: stages and `let`s are nodes, data dependencies are edges.
+//! petgraph stays inside this module.
+//!
+//! The evaluation order is a topological order with ties broken by declaration order
+//! (petgraph's `toposort` has no tie-breaker, and column order and snapshots depend on it).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use petgraph::algo::tarjan_scc;
+use petgraph::graph::{DiGraph, NodeIndex};
+
+use crate::diag::{Diagnostic, Span};
+
+/// One named node: what it is called, where it is declared, and which nodes it reads.
+#[derive(Clone, Debug)]
+pub struct Node {
+    pub name: String,
+    pub kind: &'static str,
+    pub span: Span,
+    /// (node index, span of the reference)
+    pub deps: Vec<(usize, Span)>,
+}
+
+/// Declaration-ordered topological order, or one diagnostic per cycle naming every node in it.
+pub fn order(nodes: &[Node]) -> Result<Vec<usize>, Vec<Diagnostic>> {
+    let mut g: DiGraph<usize, Span> = DiGraph::new();
+    let idx: Vec<NodeIndex> = (0..nodes.len()).map(|i| g.add_node(i)).collect();
+    for (i, n) in nodes.iter().enumerate() {
+        for (d, s) in &n.deps {
+            g.add_edge(idx[*d], idx[i], *s);
+        }
+    }
+    let mut errors = Vec::new();
+    for scc in tarjan_scc(&g) {
+        let self_loop = scc.len() == 1 && g.contains_edge(scc[0], scc[0]);
+        if scc.len() > 1 || self_loop {
+            let mut members: Vec<usize> = scc.iter().map(|n| g[*n]).collect();
+            members.sort();
+            let names: Vec<String> = members.iter().map(|m| format!("{} `{}`", nodes[*m].kind, nodes[*m].name)).collect();
+            let first = &nodes[members[0]];
+            let mut d = Diagnostic::error("E0501", format!("dependency cycle: {}", names.join(" -> ")))
+                .at(first.span)
+                .label("part of the cycle");
+            for m in &members {
+                for (dep, s) in &nodes[*m].deps {
+                    if members.contains(dep) {
+                        d = d.note(*s, format!("`{}` reads `{}` here", nodes[*m].name, nodes[*dep].name));
+                    }
+                }
+            }
+            errors.push(d.hint("a stage cannot depend on its own outputs; break the loop with a `state` integrated over time"));
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    // Kahn's algorithm, always taking the earliest-declared ready node.
+    let mut indeg: Vec<usize> = nodes.iter().map(|n| n.deps.len()).collect();
+    let mut ready: BinaryHeap<Reverse<usize>> = (0..nodes.len()).filter(|i| indeg[*i] == 0).map(Reverse).collect();
+    let mut out = Vec::with_capacity(nodes.len());
+    while let Some(Reverse(i)) = ready.pop() {
+        out.push(i);
+        for (j, n) in nodes.iter().enumerate() {
+            for (d, _) in &n.deps {
+                if *d == i {
+                    indeg[j] -= 1;
+                    if indeg[j] == 0 {
+                        ready.push(Reverse(j));
+                    }
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Graphviz DOT of one pipeline's graph (for `rdaa graph`).
+pub fn dot(title: &str, nodes: &[Node], sources: &[(&str, Vec<usize>)], sinks: &[(String, Vec<usize>)]) -> String {
+    let mut s = format!("  subgraph \"cluster_{title}\" {{\n    label=\"pipeline {title}\";\n");
+    for (i, n) in nodes.iter().enumerate() {
+        let shape = if n.kind == "stage" { "box" } else { "ellipse" };
+        s.push_str(&format!("    \"{title}/{i}\" [label=\"{}\\n({})\", shape={shape}];\n", n.name, n.kind));
+    }
+    for (name, users) in sources {
+        s.push_str(&format!("    \"{title}/{name}\" [label=\"{name}\", shape=plaintext];\n"));
+        for u in users {
+            s.push_str(&format!("    \"{title}/{name}\" -> \"{title}/{u}\";\n"));
+        }
+    }
+    for (i, n) in nodes.iter().enumerate() {
+        for (d, _) in &n.deps {
+            s.push_str(&format!("    \"{title}/{d}\" -> \"{title}/{i}\";\n"));
+        }
+    }
+    for (name, from) in sinks {
+        s.push_str(&format!("    \"{title}/out:{name}\" [label=\"{name}\", shape=note];\n"));
+        for f in from {
+            s.push_str(&format!("    \"{title}/{f}\" -> \"{title}/out:{name}\";\n"));
+        }
+    }
+    s.push_str("  }\n");
+    s
+}

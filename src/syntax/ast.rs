@@ -1,0 +1,271 @@
+//! The syntax tree: what the user wrote, with spans, and no pest types.
+
+use crate::diag::Span;
+use crate::units::Ratio;
+
+#[derive(Clone, Debug)]
+pub struct Ident {
+    pub name: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Str {
+    pub value: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct File {
+    pub items: Vec<Item>,
+}
+
+#[derive(Clone, Debug)]
+pub enum Item {
+    Use(Ident),
+    Import(Str),
+    Model(Model),
+    Geometry(Geometry),
+    Mission(Mission),
+    Atmosphere(Atmosphere),
+    Pipeline(Pipeline),
+    Study(Study),
+}
+
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Dotted id, e.g. `thesis.model_one`.
+    pub id: Ident,
+    pub title: Option<Str>,
+    pub members: Vec<ModelMember>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum ModelMember {
+    Input { name: Ident, unit: UnitExpr, default: Option<Expr> },
+    Output { name: Ident, unit: UnitExpr },
+    Let { name: Ident, unit: Option<UnitExpr>, value: Expr },
+    Assign { name: Ident, value: Expr },
+}
+
+#[derive(Clone, Debug)]
+pub struct Geometry {
+    pub name: Ident,
+    pub title: Option<Str>,
+    pub extends: Option<Ident>,
+    pub params: Vec<Param>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Param {
+    pub name: Ident,
+    pub unit: Option<UnitExpr>,
+    pub value: Expr,
+}
+
+#[derive(Clone, Debug)]
+pub struct Mission {
+    pub name: Ident,
+    pub title: Option<Str>,
+    pub start: Point,
+    pub legs: Vec<Leg>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Point {
+    pub coords: Vec<Expr>,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LegKind {
+    Climb,
+    Descend,
+    Cruise,
+    Hover,
+}
+
+impl LegKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            LegKind::Climb => "climb",
+            LegKind::Descend => "descend",
+            LegKind::Cruise => "cruise",
+            LegKind::Hover => "hover",
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Leg {
+    pub kind: LegKind,
+    pub label: Option<Str>,
+    /// `None` for hover legs.
+    pub to: Option<Point>,
+    pub duration: Expr,
+    pub length: Option<Expr>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Atmosphere {
+    pub name: Ident,
+    pub source: AtmosphereSource,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum AtmosphereSource {
+    Table(Str),
+    Isa1976,
+}
+
+#[derive(Clone, Debug)]
+pub struct Pipeline {
+    pub name: Ident,
+    pub title: Option<Str>,
+    pub members: Vec<PipelineMember>,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reduction {
+    Last,
+    First,
+    Sum,
+    Mean,
+    Integral,
+    Min,
+    Max,
+    /// A state's value after the last step.
+    End,
+}
+
+#[derive(Clone, Debug)]
+pub enum PipelineMember {
+    State { name: Ident, unit: UnitExpr, init: Expr },
+    Stage { name: Ident, module: Ident, bindings: Vec<(Ident, Expr)>, span: Span },
+    Let { name: Ident, unit: Option<UnitExpr>, value: Expr },
+    Rate { name: Ident, value: Expr },
+    Output { name: Ident, reduction: Reduction, reduction_span: Span, value: Expr, unit: Option<UnitExpr> },
+}
+
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub name: Ident,
+    pub title: Option<Str>,
+    pub step: Option<Expr>,
+    pub runs: Vec<Run>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Run {
+    pub pipeline: Ident,
+    pub geometries: Vec<GeometryRef>,
+    pub missions: Vec<Ident>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct GeometryRef {
+    pub name: Ident,
+    pub overrides: Vec<Param>,
+}
+
+#[derive(Clone, Debug)]
+pub struct UnitExpr {
+    pub kind: UnitKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum UnitKind {
+    One,
+    Symbol(String),
+    Pow(Box<UnitExpr>, Ratio),
+    Mul(Box<UnitExpr>, Box<UnitExpr>),
+    Div(Box<UnitExpr>, Box<UnitExpr>),
+}
+
+#[derive(Clone, Debug)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+    And,
+    Or,
+}
+
+impl BinOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            BinOp::Add => "+",
+            BinOp::Sub => "-",
+            BinOp::Mul => "*",
+            BinOp::Div => "/",
+            BinOp::Pow => "^",
+            BinOp::Lt => "<",
+            BinOp::Le => "<=",
+            BinOp::Gt => ">",
+            BinOp::Ge => ">=",
+            BinOp::Eq => "==",
+            BinOp::Ne => "!=",
+            BinOp::And => "and",
+            BinOp::Or => "or",
+        }
+    }
+    pub fn precedence(self) -> u8 {
+        match self {
+            BinOp::Or => 1,
+            BinOp::And => 2,
+            BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge | BinOp::Eq | BinOp::Ne => 3,
+            BinOp::Add | BinOp::Sub => 4,
+            BinOp::Mul | BinOp::Div => 5,
+            BinOp::Pow => 6,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UnOp {
+    Neg,
+    Not,
+}
+
+#[derive(Clone, Debug)]
+pub enum ExprKind {
+    /// A number literal with its optional unit, as written (converted by the checker).
+    Number { value: f64, text_span: Span, unit: Option<UnitExpr> },
+    Bool(bool),
+    Path(Vec<Ident>),
+    Call { callee: Vec<Ident>, args: Vec<Expr> },
+    Unary(UnOp, Box<Expr>),
+    Binary(BinOp, Box<Expr>, Box<Expr>),
+    If(Box<Expr>, Box<Expr>, Box<Expr>),
+    /// `expr as UNIT because "reason"`: a deliberate, documented dimension departure.
+    Departure { expr: Box<Expr>, unit: UnitExpr, reason: Str },
+}
+
+/// Joins a dotted path for messages.
+pub fn path_name(parts: &[Ident]) -> String {
+    parts.iter().map(|p| p.name.as_str()).collect::<Vec<_>>().join(".")
+}

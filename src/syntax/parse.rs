@@ -1,0 +1,807 @@
+//! Text to syntax tree: the pest parser, then one `lower_*` function per grammar rule.
+
+use pest::iterators::Pair;
+use pest::Parser as _;
+
+use super::ast::*;
+use crate::diag::{Diagnostic, FileId, Span};
+use crate::units::Ratio;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "../grammar/rdaa.pest"]
+struct RdaaParser;
+
+/// Deepest bracket nesting accepted. Real models need a handful; the limit keeps pest's
+/// recursive descent far from the end of the stack.
+pub const MAX_NESTING: usize = 64;
+/// Deepest expression tree accepted after lowering (operators chain without brackets).
+pub const MAX_EXPR_DEPTH: usize = 200;
+/// Largest source accepted, in bytes.
+pub const MAX_SOURCE_BYTES: usize = 8 << 20;
+
+/// Parses one source text. Runs on a thread with a large stack so that pathological input
+/// (100,000 nested brackets or chained `^`) is rejected with a diagnostic, never a crash.
+pub fn parse_file(file: FileId, text: &str) -> Result<File, Vec<Diagnostic>> {
+    if let Some(d) = prescan(file, text) {
+        return Err(vec![d]);
+    }
+    let owned = text.to_string();
+    let handle = std::thread::Builder::new()
+        .name("rdaa-parse".into())
+        .stack_size(256 << 20)
+        .spawn(move || parse_inner(file, &owned));
+    match handle {
+        Ok(h) => h.join().unwrap_or_else(|_| {
+            Err(vec![Diagnostic::error("E0001", "internal error: the parser stopped unexpectedly")])
+        }),
+        Err(_) => parse_inner(file, text),
+    }
+}
+
+/// Cheap checks before pest runs: size, NUL bytes (binary files), bracket depth.
+fn prescan(file: FileId, text: &str) -> Option<Diagnostic> {
+    if text.len() > MAX_SOURCE_BYTES {
+        return Some(
+            Diagnostic::error("E0002", format!("file is too large ({} bytes; the limit is {} bytes)", text.len(), MAX_SOURCE_BYTES))
+                .hint("rdaa files are small text files; is this the right file?"),
+        );
+    }
+    if let Some(pos) = text.find('\0') {
+        return Some(
+            Diagnostic::error("E0003", "this looks like a binary file, not rdaa source")
+                .at(Span::new(file, pos, pos + 1))
+                .label("NUL byte")
+                .hint("pass a .rdaa text file"),
+        );
+    }
+    let mut depth = 0usize;
+    let mut in_string = false;
+    let mut in_line_comment = false;
+    let bytes = text.as_bytes();
+    let mut i = 0;
+    while i < bytes.len() {
+        let b = bytes[i];
+        if in_line_comment {
+            in_line_comment = b != b'\n';
+        } else if in_string {
+            in_string = b != b'"' && b != b'\n';
+        } else {
+            match b {
+                b'"' => in_string = true,
+                b'/' if bytes.get(i + 1) == Some(&b'/') => in_line_comment = true,
+                b'#' => in_line_comment = true,
+                b'(' | b'[' | b'{' => {
+                    depth += 1;
+                    if depth > MAX_NESTING {
+                        return Some(
+                            Diagnostic::error("E0004", format!("brackets nested more than {MAX_NESTING} deep"))
+                                .at(Span::new(file, i, i + 1))
+                                .label("too deep here")
+                                .hint("split the expression with `let` definitions"),
+                        );
+                    }
+                }
+                b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+                _ => {}
+            }
+        }
+        i += 1;
+    }
+    None
+}
+
+fn parse_inner(file: FileId, text: &str) -> Result<File, Vec<Diagnostic>> {
+    pest::set_call_limit(std::num::NonZeroUsize::new(20_000_000));
+    let mut pairs = RdaaParser::parse(Rule::file, text).map_err(|e| vec![pest_error(file, text, e)])?;
+    let mut lw = Lower { file, errors: Vec::new() };
+    let top = pairs.next().expect("the file rule always yields one pair");
+    let mut items = Vec::new();
+    for p in top.into_inner() {
+        if p.as_rule() == Rule::EOI {
+            break;
+        }
+        if let Some(item) = lw.item(p) {
+            items.push(item);
+        }
+    }
+    if lw.errors.is_empty() {
+        Ok(File { items })
+    } else {
+        Err(lw.errors)
+    }
+}
+
+/// Parses a single expression (tests, and `rdaa eval`-style tools).
+pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Vec<Diagnostic>> {
+    if let Some(d) = prescan(file, text) {
+        return Err(vec![d]);
+    }
+    let mut pairs = RdaaParser::parse(Rule::expr_only, text).map_err(|e| vec![pest_error(file, text, e)])?;
+    let mut lw = Lower { file, errors: Vec::new() };
+    let p = pairs.next().unwrap().into_inner().next().unwrap();
+    let e = lw.expr(p);
+    if lw.errors.is_empty() {
+        Ok(e)
+    } else {
+        Err(lw.errors)
+    }
+}
+
+/// Parses a unit expression alone (CSV headers).
+pub fn parse_unit(file: FileId, text: &str) -> Result<UnitExpr, Vec<Diagnostic>> {
+    let mut pairs = RdaaParser::parse(Rule::unit_only, text).map_err(|e| vec![pest_error(file, text, e)])?;
+    let mut lw = Lower { file, errors: Vec::new() };
+    let p = pairs.next().unwrap().into_inner().next().unwrap();
+    let u = lw.unit_expr(p);
+    if lw.errors.is_empty() {
+        Ok(u)
+    } else {
+        Err(lw.errors)
+    }
+}
+
+/// What a rule is called in messages ("expected a unit", not "expected unit_power").
+fn rule_name(r: &Rule) -> Option<&'static str> {
+    use Rule::*;
+    Some(match r {
+        EOI => "end of file",
+        item | use_item | import_item | model_item | geometry_item | mission_item | atmosphere_item
+        | pipeline_item | study_item => "an item (`use`, `import`, `model`, `geometry`, `mission`, `atmosphere`, `pipeline` or `study`)",
+        use_kw => "`use`",
+        import_kw => "`import`",
+        model_kw => "`model`",
+        geometry_kw => "`geometry`",
+        mission_kw => "`mission`",
+        atmosphere_kw => "`atmosphere`",
+        pipeline_kw => "`pipeline`",
+        study_kw => "`study`",
+        input_decl | in_kw => "`in`",
+        output_decl | out_kw => "`out`",
+        let_decl | let_kw => "`let`",
+        output_assign => "an assignment `name = expression`",
+        param_def => "a parameter `name = expression`",
+        extends_clause | extends_kw => "`extends`",
+        start_point | start_kw => "`start (x, y, z)`",
+        leg | move_leg | hover_leg | leg_kind | climb_kw | descend_kw | cruise_kw | hover_kw => {
+            "a leg (`climb`, `cruise`, `descend` or `hover`)"
+        }
+        to_kw => "`to`",
+        for_kw => "`for`",
+        length_clause | length_kw => "`length`",
+        point => "a point `(x, y, z)`",
+        table_source | table_kw => "`table \"file.csv\"`",
+        isa_source | isa1976_kw => "`isa1976`",
+        state_decl | state_kw => "`state`",
+        stage_decl | stage_kw => "`stage`",
+        binding => "an input binding `name = expression`",
+        rate_decl | rate_kw => "`rate`",
+        output_def | output_kw => "`output`",
+        reduction | last_kw | first_kw | sum_kw | mean_kw | integral_kw | min_kw | max_kw | end_kw => {
+            "a reduction (`last`, `first`, `sum`, `mean`, `integral`, `min`, `max`, `end`)"
+        }
+        integrator_def | integrator_kw => "`integrator euler step <time>`",
+        euler_kw => "`euler`",
+        step_kw => "`step`",
+        run_def | run_kw => "`run <pipeline> on <geometries> over <missions>`",
+        on_kw => "`on`",
+        over_kw => "`over`",
+        with_kw => "`with`",
+        geometry_ref => "a geometry name",
+        expr | if_expr | binary | unary | power | postfix | call | callee | path | bool_lit | quantity | number => {
+            "an expression"
+        }
+        departure | as_kw => "`as <unit> because \"reason\"`",
+        because_kw => "`because \"reason\"`",
+        if_kw => "`if`",
+        then_kw => "`then`",
+        else_kw => "`else`",
+        or_op | and_op | le_op | ge_op | eq_op | ne_op | lt_op | gt_op | add_op | sub_op | mul_op | div_op => {
+            "an operator"
+        }
+        neg_op | not_op => "an expression",
+        literal_unit | simple_unit_chain | bracket_unit | unit_expr | unit_div | unit_product | unit_power
+        | unit_atom | unit_expr_ws | unit_one | unit_symbol => "a unit",
+        exponent => "an integer or fraction exponent",
+        string | string_body => "a string in double quotes",
+        dotted_id => "a dotted module id (`hover.momentum`)",
+        ident | ident_raw => "a name",
+        keyword => return None,
+        _ => return None,
+    })
+}
+
+fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diagnostic {
+    use pest::error::{ErrorVariant, InputLocation};
+    let (start, end) = match e.location {
+        InputLocation::Pos(p) => (p, p),
+        InputLocation::Span((s, e)) => (s, e),
+    };
+    // Point at the offending character (or the end of input).
+    let end = if end > start {
+        end
+    } else {
+        text[start..].chars().next().map(|c| start + c.len_utf8()).unwrap_or(start)
+    };
+    let found = match text[start..].chars().next() {
+        None => "end of file".to_string(),
+        Some(c) if c.is_whitespace() => "whitespace".to_string(),
+        Some(_) => {
+            let word: String = text[start..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+            if word.is_empty() {
+                format!("`{}`", text[start..].chars().next().unwrap())
+            } else {
+                format!("`{word}`")
+            }
+        }
+    };
+    let (message, hint) = match &e.variant {
+        ErrorVariant::ParsingError { positives, .. } => {
+            let mut names: Vec<&str> = positives.iter().filter_map(rule_name).collect();
+            names.sort();
+            names.dedup();
+            let expected = match names.len() {
+                0 => "valid rdaa syntax".to_string(),
+                1 => names[0].to_string(),
+                _ => {
+                    let (last, rest) = names.split_last().unwrap();
+                    format!("{} or {}", rest.join(", "), last)
+                }
+            };
+            let hint = if positives.contains(&Rule::ident) && found.starts_with('`') && is_keyword(&found[1..found.len() - 1]) {
+                Some(format!("{found} is a keyword and cannot be used as a name"))
+            } else if found == "end of file" {
+                Some("the file ends too early: is a closing `}` or `)` missing?".to_string())
+            } else {
+                None
+            };
+            (format!("syntax error: expected {expected}, found {found}"), hint)
+        }
+        ErrorVariant::CustomError { message } => (message.clone(), None),
+    };
+    let mut d = Diagnostic::error("E0100", message).at(Span::new(file, start, end)).label(format!("unexpected {found}"));
+    if let Some(h) = hint {
+        d = d.hint(h);
+    }
+    if e.to_string().contains("call limit") {
+        d = Diagnostic::error("E0005", "the parser gave up on this input (too complex)").at(Span::new(file, start, end));
+    }
+    d
+}
+
+fn is_keyword(w: &str) -> bool {
+    RdaaParser::parse(Rule::keyword, w).map(|p| p.as_str() == w).unwrap_or(false)
+}
+
+struct Lower {
+    file: FileId,
+    errors: Vec<Diagnostic>,
+}
+
+type P<'a> = Pair<'a, Rule>;
+
+impl Lower {
+    fn span(&self, p: &P) -> Span {
+        let s = p.as_span();
+        Span::new(self.file, s.start(), s.end())
+    }
+    fn ident(&self, p: P) -> Ident {
+        Ident { name: p.as_str().to_string(), span: self.span(&p) }
+    }
+    fn string(&self, p: P) -> Str {
+        let span = self.span(&p);
+        let body = p.into_inner().next().map(|b| b.as_str().to_string()).unwrap_or_default();
+        Str { value: body, span }
+    }
+
+    fn item(&mut self, p: P) -> Option<Item> {
+        let span = self.span(&p);
+        let rule = p.as_rule();
+        let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
+        Some(match rule {
+            Rule::use_item => Item::Use(self.ident(it.next()?)),
+            Rule::import_item => Item::Import(self.string(it.next()?)),
+            Rule::model_item => {
+                let id = self.ident(it.next()?);
+                let mut title = None;
+                let mut members = Vec::new();
+                for m in it {
+                    match m.as_rule() {
+                        Rule::string => title = Some(self.string(m)),
+                        _ => members.push(self.model_member(m)),
+                    }
+                }
+                Item::Model(Model { id, title, members, span })
+            }
+            Rule::geometry_item => {
+                let name = self.ident(it.next()?);
+                let (mut title, mut extends, mut params) = (None, None, Vec::new());
+                for m in it {
+                    match m.as_rule() {
+                        Rule::string => title = Some(self.string(m)),
+                        Rule::extends_clause => extends = m.into_inner().find(|x| x.as_rule() == Rule::ident).map(|x| self.ident(x)),
+                        _ => params.push(self.param(m)),
+                    }
+                }
+                Item::Geometry(Geometry { name, title, extends, params, span })
+            }
+            Rule::mission_item => {
+                let name = self.ident(it.next()?);
+                let mut title = None;
+                let mut start = None;
+                let mut legs = Vec::new();
+                for m in it {
+                    match m.as_rule() {
+                        Rule::string => title = Some(self.string(m)),
+                        Rule::start_point => {
+                            let pt = m.into_inner().find(|x| x.as_rule() == Rule::point)?;
+                            start = Some(self.point(pt));
+                        }
+                        _ => legs.push(self.leg(m)),
+                    }
+                }
+                Item::Mission(Mission { name, title, start: start?, legs, span })
+            }
+            Rule::atmosphere_item => {
+                let name = self.ident(it.next()?);
+                let src = it.next()?;
+                let source = match src.as_rule() {
+                    Rule::table_source => {
+                        AtmosphereSource::Table(self.string(src.into_inner().find(|x| x.as_rule() == Rule::string)?))
+                    }
+                    _ => AtmosphereSource::Isa1976,
+                };
+                Item::Atmosphere(Atmosphere { name, source, span })
+            }
+            Rule::pipeline_item => {
+                let name = self.ident(it.next()?);
+                let mut title = None;
+                let mut members = Vec::new();
+                for m in it {
+                    match m.as_rule() {
+                        Rule::string => title = Some(self.string(m)),
+                        _ => members.push(self.pipeline_member(m)),
+                    }
+                }
+                Item::Pipeline(Pipeline { name, title, members, span })
+            }
+            Rule::study_item => {
+                let name = self.ident(it.next()?);
+                let (mut title, mut step, mut runs) = (None, None, Vec::new());
+                for m in it {
+                    match m.as_rule() {
+                        Rule::string => title = Some(self.string(m)),
+                        Rule::integrator_def => {
+                            let e = m.into_inner().find(|x| x.as_rule() == Rule::expr)?;
+                            step = Some(self.expr(e));
+                        }
+                        _ => runs.push(self.run(m)),
+                    }
+                }
+                Item::Study(Study { name, title, step, runs, span })
+            }
+            _ => return None,
+        })
+    }
+
+    fn model_member(&mut self, p: P) -> ModelMember {
+        let rule = p.as_rule();
+        let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
+        let name = self.ident(it.next().unwrap());
+        match rule {
+            Rule::input_decl => {
+                let unit = self.unit_expr(it.next().unwrap());
+                let default = it.next().map(|e| self.expr(e));
+                ModelMember::Input { name, unit, default }
+            }
+            Rule::output_decl => ModelMember::Output { name, unit: self.unit_expr(it.next().unwrap()) },
+            Rule::let_decl => {
+                let (unit, value) = self.opt_unit_then_expr(it);
+                ModelMember::Let { name, unit, value }
+            }
+            _ => ModelMember::Assign { name, value: self.expr(it.next().unwrap()) },
+        }
+    }
+
+    fn opt_unit_then_expr<'a>(&mut self, mut it: impl Iterator<Item = P<'a>>) -> (Option<UnitExpr>, Expr) {
+        let a = it.next().unwrap();
+        if a.as_rule() == Rule::unit_expr {
+            let u = self.unit_expr(a);
+            (Some(u), self.expr(it.next().unwrap()))
+        } else {
+            (None, self.expr(a))
+        }
+    }
+
+    fn param(&mut self, p: P) -> Param {
+        let mut it = p.into_inner();
+        let name = self.ident(it.next().unwrap());
+        let (unit, value) = self.opt_unit_then_expr(it);
+        Param { name, unit, value }
+    }
+
+    fn point(&mut self, p: P) -> Point {
+        let span = self.span(&p);
+        Point { coords: p.into_inner().map(|e| self.expr(e)).collect(), span }
+    }
+
+    fn leg(&mut self, p: P) -> Leg {
+        let span = self.span(&p);
+        let inner = p.into_inner().next().unwrap();
+        let hover = inner.as_rule() == Rule::hover_leg;
+        let mut kind = LegKind::Hover;
+        let (mut label, mut to, mut duration, mut length) = (None, None, None, None);
+        for m in inner.into_inner() {
+            match m.as_rule() {
+                Rule::leg_kind => {
+                    kind = match m.into_inner().next().unwrap().as_rule() {
+                        Rule::climb_kw => LegKind::Climb,
+                        Rule::descend_kw => LegKind::Descend,
+                        _ => LegKind::Cruise,
+                    }
+                }
+                Rule::string => label = Some(self.string(m)),
+                Rule::point => to = Some(self.point(m)),
+                Rule::expr => duration = Some(self.expr(m)),
+                Rule::length_clause => {
+                    length = m.into_inner().find(|x| x.as_rule() == Rule::expr).map(|e| self.expr(e));
+                }
+                _ => {}
+            }
+        }
+        if hover {
+            kind = LegKind::Hover;
+        }
+        Leg { kind, label, to, duration: duration.unwrap(), length, span }
+    }
+
+    fn pipeline_member(&mut self, p: P) -> PipelineMember {
+        let span = self.span(&p);
+        let rule = p.as_rule();
+        let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
+        let name = self.ident(it.next().unwrap());
+        match rule {
+            Rule::state_decl => {
+                let unit = self.unit_expr(it.next().unwrap());
+                PipelineMember::State { name, unit, init: self.expr(it.next().unwrap()) }
+            }
+            Rule::stage_decl => {
+                let module = self.ident(it.next().unwrap());
+                let bindings = it
+                    .map(|b| {
+                        let mut bi = b.into_inner();
+                        let n = self.ident(bi.next().unwrap());
+                        (n, self.expr(bi.next().unwrap()))
+                    })
+                    .collect();
+                PipelineMember::Stage { name, module, bindings, span }
+            }
+            Rule::let_decl => {
+                let (unit, value) = self.opt_unit_then_expr(it);
+                PipelineMember::Let { name, unit, value }
+            }
+            Rule::rate_decl => PipelineMember::Rate { name, value: self.expr(it.next().unwrap()) },
+            _ => {
+                let red = it.next().unwrap();
+                let reduction_span = self.span(&red);
+                let reduction = match red.into_inner().next().unwrap().as_rule() {
+                    Rule::last_kw => Reduction::Last,
+                    Rule::first_kw => Reduction::First,
+                    Rule::sum_kw => Reduction::Sum,
+                    Rule::mean_kw => Reduction::Mean,
+                    Rule::integral_kw => Reduction::Integral,
+                    Rule::min_kw => Reduction::Min,
+                    Rule::max_kw => Reduction::Max,
+                    _ => Reduction::End,
+                };
+                let value = self.expr(it.next().unwrap());
+                let unit = it.next().map(|u| self.unit_expr(u));
+                PipelineMember::Output { name, reduction, reduction_span, value, unit }
+            }
+        }
+    }
+
+    fn run(&mut self, p: P) -> Run {
+        let span = self.span(&p);
+        let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
+        let pipeline = self.ident(it.next().unwrap());
+        let mut geometries = Vec::new();
+        let mut missions = Vec::new();
+        for m in it {
+            match m.as_rule() {
+                Rule::geometry_ref => {
+                    let mut gi = m.into_inner().filter(|x| !is_kw(x.as_rule()));
+                    let name = self.ident(gi.next().unwrap());
+                    let overrides = gi.map(|pd| self.param(pd)).collect();
+                    geometries.push(GeometryRef { name, overrides });
+                }
+                _ => missions.push(self.ident(m)),
+            }
+        }
+        Run { pipeline, geometries, missions, span }
+    }
+
+    // ------------------------------------------------------------ units
+
+    fn unit_expr(&mut self, p: P) -> UnitExpr {
+        let span = self.span(&p);
+        match p.as_rule() {
+            Rule::unit_expr => {
+                let mut it = p.into_inner();
+                let mut acc = self.unit_expr(it.next().unwrap());
+                while let Some(op) = it.next() {
+                    let _ = op; // unit_div
+                    let rhs = self.unit_expr(it.next().unwrap());
+                    let s = acc.span.to(rhs.span);
+                    acc = UnitExpr { kind: UnitKind::Div(Box::new(acc), Box::new(rhs)), span: s };
+                }
+                acc
+            }
+            Rule::unit_product => {
+                let mut it = p.into_inner();
+                let mut acc = self.unit_expr(it.next().unwrap());
+                for rhs in it {
+                    let rhs = self.unit_expr(rhs);
+                    let s = acc.span.to(rhs.span);
+                    acc = UnitExpr { kind: UnitKind::Mul(Box::new(acc), Box::new(rhs)), span: s };
+                }
+                acc
+            }
+            Rule::simple_unit_chain => {
+                let mut it = p.into_inner();
+                let mut acc = self.unit_expr(it.next().unwrap());
+                for rhs in it {
+                    let rhs = self.unit_expr(rhs);
+                    let s = acc.span.to(rhs.span);
+                    acc = UnitExpr { kind: UnitKind::Div(Box::new(acc), Box::new(rhs)), span: s };
+                }
+                acc
+            }
+            Rule::literal_unit | Rule::bracket_unit | Rule::unit_expr_ws => self.unit_expr(p.into_inner().next().unwrap()),
+            Rule::unit_power => {
+                let mut it = p.into_inner();
+                let base = self.unit_expr(it.next().unwrap());
+                match it.next() {
+                    None => base,
+                    Some(e) => {
+                        let txt: String = e.as_str().chars().filter(|c| *c != '(' && *c != ')').collect();
+                        let ratio = parse_ratio(&txt);
+                        match ratio {
+                            Some(r) => UnitExpr { kind: UnitKind::Pow(Box::new(base), r), span },
+                            None => {
+                                self.errors.push(
+                                    Diagnostic::error("E0101", format!("unit exponent `{}` is out of range", e.as_str()))
+                                        .at(self.span(&e)),
+                                );
+                                base
+                            }
+                        }
+                    }
+                }
+            }
+            Rule::unit_atom => {
+                let inner = p.into_inner().next().unwrap();
+                match inner.as_rule() {
+                    Rule::unit_one => UnitExpr { kind: UnitKind::One, span },
+                    Rule::unit_symbol => UnitExpr { kind: UnitKind::Symbol(inner.as_str().to_string()), span },
+                    _ => self.unit_expr(inner),
+                }
+            }
+            _ => UnitExpr { kind: UnitKind::One, span },
+        }
+    }
+
+    // ------------------------------------------------------------ expressions
+
+    fn depth_check(&mut self, e: &Expr, depth: usize) {
+        if depth == MAX_EXPR_DEPTH + 1 {
+            self.errors.push(
+                Diagnostic::error("E0006", format!("expression nested more than {MAX_EXPR_DEPTH} levels deep"))
+                    .at(e.span)
+                    .hint("split it with `let` definitions"),
+            );
+        }
+    }
+
+    fn expr(&mut self, p: P) -> Expr {
+        self.expr_d(p).0
+    }
+
+    /// Lowers an expression and returns its tree depth, so over-deep trees are rejected here
+    /// and later phases may recurse freely.
+    fn expr_d(&mut self, p: P) -> (Expr, usize) {
+        let span = self.span(&p);
+        match p.as_rule() {
+            Rule::expr => {
+                let mut it = p.into_inner();
+                let (e, d) = self.expr_d(it.next().unwrap());
+                match it.next() {
+                    None => (e, d),
+                    Some(dep) => {
+                        let mut di = dep.into_inner().filter(|x| !is_kw(x.as_rule()));
+                        let unit = self.unit_expr(di.next().unwrap());
+                        let reason = self.string(di.next().unwrap());
+                        let out = Expr { kind: ExprKind::Departure { expr: Box::new(e), unit, reason }, span };
+                        self.depth_check(&out, d + 1);
+                        (out, d + 1)
+                    }
+                }
+            }
+            Rule::if_expr => {
+                let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
+                let first = it.next().unwrap();
+                if first.as_rule() == Rule::binary {
+                    return self.expr_d(first);
+                }
+                let (c, d1) = self.expr_d(first);
+                let (a, d2) = self.expr_d(it.next().unwrap());
+                let (b, d3) = self.expr_d(it.next().unwrap());
+                let d = 1 + d1.max(d2).max(d3);
+                let out = Expr { kind: ExprKind::If(Box::new(c), Box::new(a), Box::new(b)), span };
+                self.depth_check(&out, d);
+                (out, d)
+            }
+            Rule::binary => self.binary(p),
+            Rule::unary => {
+                let mut ops = Vec::new();
+                let mut operand = None;
+                for x in p.into_inner() {
+                    match x.as_rule() {
+                        Rule::neg_op => ops.push((UnOp::Neg, self.span(&x))),
+                        Rule::not_op => ops.push((UnOp::Not, self.span(&x))),
+                        _ => operand = Some(self.expr_d(x)),
+                    }
+                }
+                let (mut e, mut d) = operand.unwrap();
+                for (op, s) in ops.into_iter().rev() {
+                    let sp = s.to(e.span);
+                    e = Expr { kind: ExprKind::Unary(op, Box::new(e)), span: sp };
+                    d += 1;
+                    self.depth_check(&e, d);
+                }
+                (e, d)
+            }
+            Rule::power => {
+                let mut it = p.into_inner();
+                let (base, d1) = self.expr_d(it.next().unwrap());
+                match it.next() {
+                    None => (base, d1),
+                    Some(ex) => {
+                        let (ex, d2) = self.expr_d(ex);
+                        let d = 1 + d1.max(d2);
+                        let out = Expr { kind: ExprKind::Binary(BinOp::Pow, Box::new(base), Box::new(ex)), span };
+                        self.depth_check(&out, d);
+                        (out, d)
+                    }
+                }
+            }
+            Rule::postfix => self.expr_d(p.into_inner().next().unwrap()),
+            Rule::quantity => {
+                let mut it = p.into_inner();
+                let num = it.next().unwrap();
+                let text_span = self.span(&num);
+                let value = match num.as_str().parse::<f64>() {
+                    Ok(v) if v.is_finite() => v,
+                    _ => {
+                        self.errors.push(
+                            Diagnostic::error("E0102", format!("number `{}` is out of range", shorten(num.as_str())))
+                                .at(text_span)
+                                .label("not representable as a finite 64-bit float")
+                                .hint("numbers must lie within about ±1.8e308"),
+                        );
+                        0.0
+                    }
+                };
+                let unit = it.next().map(|u| self.unit_expr(u));
+                (Expr { kind: ExprKind::Number { value, text_span, unit }, span }, 1)
+            }
+            Rule::bool_lit => {
+                let v = p.into_inner().next().unwrap().as_rule() == Rule::true_kw;
+                (Expr { kind: ExprKind::Bool(v), span }, 1)
+            }
+            Rule::path => {
+                let parts: Vec<Ident> = p.into_inner().map(|x| self.ident(x)).collect();
+                (Expr { kind: ExprKind::Path(parts), span }, 1)
+            }
+            Rule::call => {
+                let mut it = p.into_inner();
+                let callee: Vec<Ident> = it.next().unwrap().into_inner().map(|x| self.ident(x)).collect();
+                let mut d = 1;
+                let args = it
+                    .map(|a| {
+                        let (e, da) = self.expr_d(a);
+                        d = d.max(da + 1);
+                        e
+                    })
+                    .collect();
+                let out = Expr { kind: ExprKind::Call { callee, args }, span };
+                self.depth_check(&out, d);
+                (out, d)
+            }
+            _ => self.expr_d(p.into_inner().next().unwrap()),
+        }
+    }
+
+    /// Precedence climbing over the flat `unary (op unary)*` list, with explicit stacks.
+    fn binary(&mut self, p: P) -> (Expr, usize) {
+        let mut operands: Vec<(Expr, usize)> = Vec::new();
+        let mut ops: Vec<BinOp> = Vec::new();
+        for x in p.into_inner() {
+            let op = match x.as_rule() {
+                Rule::or_op => Some(BinOp::Or),
+                Rule::and_op => Some(BinOp::And),
+                Rule::le_op => Some(BinOp::Le),
+                Rule::ge_op => Some(BinOp::Ge),
+                Rule::eq_op => Some(BinOp::Eq),
+                Rule::ne_op => Some(BinOp::Ne),
+                Rule::lt_op => Some(BinOp::Lt),
+                Rule::gt_op => Some(BinOp::Gt),
+                Rule::add_op => Some(BinOp::Add),
+                Rule::sub_op => Some(BinOp::Sub),
+                Rule::mul_op => Some(BinOp::Mul),
+                Rule::div_op => Some(BinOp::Div),
+                _ => None,
+            };
+            match op {
+                Some(op) => {
+                    while let Some(&top) = ops.last() {
+                        if top.precedence() >= op.precedence() {
+                            ops.pop();
+                            self.reduce(&mut operands, top);
+                        } else {
+                            break;
+                        }
+                    }
+                    ops.push(op);
+                }
+                None => {
+                    let e = self.expr_d(x);
+                    operands.push(e);
+                }
+            }
+        }
+        while let Some(top) = ops.pop() {
+            self.reduce(&mut operands, top);
+        }
+        operands.pop().unwrap()
+    }
+
+    fn reduce(&mut self, operands: &mut Vec<(Expr, usize)>, op: BinOp) {
+        let (b, db) = operands.pop().unwrap();
+        let (a, da) = operands.pop().unwrap();
+        let span = a.span.to(b.span);
+        let d = 1 + da.max(db);
+        let e = Expr { kind: ExprKind::Binary(op, Box::new(a), Box::new(b)), span };
+        self.depth_check(&e, d);
+        operands.push((e, d));
+    }
+}
+
+fn shorten(s: &str) -> String {
+    if s.chars().count() > 40 {
+        format!("{}...", s.chars().take(37).collect::<String>())
+    } else {
+        s.to_string()
+    }
+}
+
+fn parse_ratio(s: &str) -> Option<Ratio> {
+    let (n, d) = match s.split_once('/') {
+        Some((n, d)) => (n.parse::<i64>().ok()?, d.parse::<i64>().ok()?),
+        None => (s.parse::<i64>().ok()?, 1),
+    };
+    if n.abs() > 1000 || d == 0 || d > 1000 {
+        return None;
+    }
+    Ratio::new(n, d)
+}
+
+fn is_kw(r: Rule) -> bool {
+    use Rule::*;
+    matches!(
+        r,
+        use_kw | import_kw | model_kw | in_kw | out_kw | let_kw | geometry_kw | extends_kw | mission_kw
+            | start_kw | to_kw | for_kw | length_kw | atmosphere_kw | table_kw | pipeline_kw | state_kw
+            | stage_kw | rate_kw | output_kw | study_kw | integrator_kw | euler_kw | step_kw | run_kw
+            | on_kw | over_kw | with_kw | as_kw | because_kw | if_kw | then_kw | else_kw | hover_kw
+    )
+}

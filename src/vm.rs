@@ -1,0 +1,255 @@
+//! The evaluator: flat register code over numbered `f64` slots.
+//!
+//! A compiled program is a list of [`Op`]s per variability (once per design point, once per
+//! leg, every step). No names, no allocation, no hashing at run time: an op reads slots and
+//! writes one slot. Booleans are 1.0 / 0.0.
+
+use crate::atmosphere::Atmosphere;
+
+/// Unary functions. Degree variants follow MATLAB (`sind(180)` is exactly 0), because the
+/// thesis code relies on them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Un {
+    Neg,
+    Abs,
+    Sqrt,
+    Cbrt,
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Exp,
+    Ln,
+    Log10,
+    Floor,
+    Ceil,
+    Round,
+    Sign,
+    Sind,
+    Cosd,
+    Tand,
+    Atand,
+    Not,
+    IsNan,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Bin {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+    Min,
+    Max,
+    Atan2,
+    Hypot,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+    And,
+    Or,
+}
+
+/// One instruction. Slot indices are `u32`; the whole op is 16 bytes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Op {
+    Un(Un, u32, u32),
+    Bin(Bin, u32, u32, u32),
+    /// dst, condition, then, else (both branches are already computed: expressions are pure).
+    Select(u32, u32, u32, u32),
+    /// dst, atmosphere index, quantity index, altitude slot.
+    Atmo(u32, u16, u16, u32),
+}
+
+#[inline(always)]
+pub fn un(f: Un, x: f64) -> f64 {
+    match f {
+        Un::Neg => -x,
+        Un::Abs => x.abs(),
+        Un::Sqrt => x.sqrt(),
+        Un::Cbrt => x.cbrt(),
+        Un::Sin => x.sin(),
+        Un::Cos => x.cos(),
+        Un::Tan => x.tan(),
+        Un::Asin => x.asin(),
+        Un::Acos => x.acos(),
+        Un::Atan => x.atan(),
+        Un::Exp => x.exp(),
+        Un::Ln => x.ln(),
+        Un::Log10 => x.log10(),
+        Un::Floor => x.floor(),
+        Un::Ceil => x.ceil(),
+        Un::Round => x.round(),
+        Un::Sign => {
+            if x > 0.0 {
+                1.0
+            } else if x < 0.0 {
+                -1.0
+            } else {
+                x
+            }
+        }
+        Un::Sind => sind(x),
+        Un::Cosd => cosd(x),
+        Un::Tand => sind(x) / cosd(x),
+        Un::Atand => (180.0 / std::f64::consts::PI) * x.atan(),
+        Un::Not => b(x == 0.0),
+        Un::IsNan => b(x.is_nan()),
+    }
+}
+
+#[inline(always)]
+fn b(v: bool) -> f64 {
+    if v {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// `min`/`max` propagate NaN (unlike `f64::min`), so a NaN never hides behind a clamp.
+#[inline(always)]
+pub fn bin(f: Bin, x: f64, y: f64) -> f64 {
+    match f {
+        Bin::Add => x + y,
+        Bin::Sub => x - y,
+        Bin::Mul => x * y,
+        Bin::Div => x / y,
+        Bin::Pow => x.powf(y),
+        Bin::Min => {
+            if x.is_nan() || y.is_nan() {
+                f64::NAN
+            } else if y < x {
+                y
+            } else {
+                x
+            }
+        }
+        Bin::Max => {
+            if x.is_nan() || y.is_nan() {
+                f64::NAN
+            } else if y > x {
+                y
+            } else {
+                x
+            }
+        }
+        Bin::Atan2 => x.atan2(y),
+        Bin::Hypot => x.hypot(y),
+        Bin::Lt => b(x < y),
+        Bin::Le => b(x <= y),
+        Bin::Gt => b(x > y),
+        Bin::Ge => b(x >= y),
+        Bin::Eq => b(x == y),
+        Bin::Ne => b(x != y),
+        Bin::And => b(x != 0.0 && y != 0.0),
+        Bin::Or => b(x != 0.0 || y != 0.0),
+    }
+}
+
+/// Sine of `x` degrees, reduced by whole quarter turns first so that multiples of 90 are
+/// exact (MATLAB's `sind`).
+pub fn sind(x: f64) -> f64 {
+    if !x.is_finite() {
+        return f64::NAN;
+    }
+    let n = (x / 90.0).round();
+    let r = x - n * 90.0;
+    let rad = std::f64::consts::PI / 180.0 * r;
+    match (n as i64).rem_euclid(4) {
+        0 => rad.sin(),
+        1 => rad.cos(),
+        2 => -rad.sin(),
+        _ => -rad.cos(),
+    }
+}
+
+/// Cosine of `x` degrees, exact at multiples of 90 (MATLAB's `cosd`).
+pub fn cosd(x: f64) -> f64 {
+    if !x.is_finite() {
+        return f64::NAN;
+    }
+    let n = (x / 90.0).round();
+    let r = x - n * 90.0;
+    let rad = std::f64::consts::PI / 180.0 * r;
+    let v = match (n as i64).rem_euclid(4) {
+        0 => rad.cos(),
+        1 => -rad.sin(),
+        2 => -rad.cos(),
+        _ => rad.sin(),
+    };
+    // cos of +-90 is +0, never -0.
+    if v == 0.0 {
+        0.0
+    } else {
+        v
+    }
+}
+
+/// Runs `code` over `slots`. Hot: called once per step.
+#[inline]
+pub fn run(code: &[Op], slots: &mut [f64], atmospheres: &[Atmosphere]) {
+    for op in code {
+        match *op {
+            Op::Bin(f, d, a, c) => {
+                let v = bin(f, slots[a as usize], slots[c as usize]);
+                slots[d as usize] = v;
+            }
+            Op::Un(f, d, a) => {
+                let v = un(f, slots[a as usize]);
+                slots[d as usize] = v;
+            }
+            Op::Select(d, c, t, e) => {
+                let v = if slots[c as usize] != 0.0 { slots[t as usize] } else { slots[e as usize] };
+                slots[d as usize] = v;
+            }
+            Op::Atmo(d, atm, q, h) => {
+                let v = atmospheres[atm as usize].eval(q as usize, slots[h as usize]);
+                slots[d as usize] = v;
+            }
+        }
+    }
+}
+
+/// Human-readable listing of compiled code (snapshotted, so compiler changes show in review).
+pub fn disassemble(code: &[Op], name: &dyn Fn(u32) -> String) -> String {
+    let mut out = String::new();
+    for op in code {
+        let line = match *op {
+            Op::Bin(f, d, a, c) => format!("{} = {:?} {} {}", name(d), f, name(a), name(c)),
+            Op::Un(f, d, a) => format!("{} = {:?} {}", name(d), f, name(a)),
+            Op::Select(d, c, t, e) => format!("{} = if {} then {} else {}", name(d), name(c), name(t), name(e)),
+            Op::Atmo(d, atm, q, h) => format!("{} = atmosphere#{atm}.q{q}({})", name(d), name(h)),
+        };
+        out.push_str(&line);
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn degree_trig_is_exact_at_quarter_turns() {
+        assert_eq!(sind(180.0), 0.0);
+        assert_eq!(sind(90.0), 1.0);
+        assert_eq!(sind(-90.0), -1.0);
+        assert_eq!(cosd(90.0), 0.0);
+        assert_eq!(cosd(-100.0), (std::f64::consts::PI / 180.0 * -10.0).sin());
+        assert_eq!(un(Un::Atand, f64::INFINITY), 90.0);
+    }
+
+    #[test]
+    fn min_max_propagate_nan() {
+        assert!(bin(Bin::Max, f64::NAN, 0.0).is_nan());
+        assert_eq!(bin(Bin::Min, 2.0, 1.0), 1.0);
+    }
+}
