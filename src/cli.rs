@@ -86,6 +86,15 @@ pub enum Command {
     /// List the unit symbols the language knows.
     #[command(after_help = "Example:\n  rdaa units")]
     Units,
+    /// Compare a run of studies/thesis.rdaa with the thesis's published Tables 8.3-8.16.
+    #[command(after_help = "Examples:\n  rdaa run studies/thesis.rdaa --out results/ -q && rdaa compare results/\n  rdaa compare results/ --json > comparison.json")]
+    Compare {
+        /// Folder with legs.csv and missions.csv of the thesis study.
+        dir: PathBuf,
+        /// Print the cell-by-cell report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Show the compiled register code of each (pipeline, geometry) of a study.
     #[command(after_help = "Example:\n  rdaa disasm studies/thesis.rdaa")]
     Disasm {
@@ -130,6 +139,7 @@ fn dispatch(cli: &Cli) -> u8 {
         Command::Models { prefix } => cmd_models(&cli.global, prefix.as_deref()),
         Command::Units => cmd_units(),
         Command::Disasm { file, study } => cmd_disasm(&cli.global, file, study.as_deref()),
+        Command::Compare { dir, json } => cmd_compare(dir, *json),
     }
 }
 
@@ -344,4 +354,30 @@ fn cmd_disasm(g: &Global, file: &Path, which: Option<&str>) -> u8 {
         println!("## pipeline {} / geometry {}\n{}", p.pipeline, p.geometry, p.disassemble());
     }
     EXIT_OK
+}
+
+fn cmd_compare(dir: &Path, json: bool) -> u8 {
+    let report = match crate::thesis::compare(dir) {
+        Ok(r) => r,
+        Err(msg) => {
+            eprintln!("error: {msg}\n  = hint: run `rdaa run studies/thesis.rdaa --out {}` first", dir.display());
+            return EXIT_IO;
+        }
+    };
+    if json {
+        match serde_json::to_string_pretty(&report) {
+            Ok(s) => println!("{s}"),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return EXIT_IO;
+            }
+        }
+    } else {
+        print!("{}", crate::thesis::render(&report));
+    }
+    if report.surprises().is_empty() {
+        EXIT_OK
+    } else {
+        EXIT_STUDY
+    }
 }

@@ -11,5 +11,6 @@ pub mod output;
 pub mod plan;
 pub mod study;
 pub mod syntax;
+pub mod thesis;
 pub mod units;
 pub mod vm;
