@@ -338,3 +338,49 @@ mod tests {
         assert_eq!(verdict(3.7427, "3.7467", "3.7427"), Verdict::Mismatch);
     }
 }
+
+/// One table in the thesis's layout: legs down, the printed column labels across, our values
+/// at the printed precision; `*` marks a cell that differs from the print (with its erratum).
+pub fn layout(r: &Report, table: &str) -> String {
+    let cells: Vec<&CellResult> = r.cells.iter().filter(|c| c.table == table).collect();
+    let mut labels: Vec<&str> = Vec::new();
+    for c in &cells {
+        if !labels.contains(&c.column.as_str()) {
+            labels.push(&c.column);
+        }
+    }
+    let order = ["Mission 1", "Mission 2", "Mission 3", "Mission 4", "Mission 5", "Full Sim."];
+    labels.sort_by_key(|l| order.iter().position(|o| o == l).unwrap_or(99));
+    let title = r.tables.iter().find(|t| t.table == table).map(|t| t.title.as_str()).unwrap_or("");
+    let mut s = format!("Table {table}: {title}\n{:<6}", "leg");
+    for l in &labels {
+        s.push_str(&format!("{l:>17}"));
+    }
+    s.push('\n');
+    let rows = ["1", "2", "3", "4", "5", "6", "7", "total"];
+    for row in rows {
+        let present: Vec<Option<&&CellResult>> = labels.iter().map(|l| cells.iter().find(|c| c.column == *l && c.row == row)).collect();
+        if present.iter().all(|p| p.is_none()) {
+            continue;
+        }
+        s.push_str(&format!("{row:<6}"));
+        for p in present {
+            let txt = match p {
+                None => "-".to_string(),
+                Some(c) => match (&c.erratum, c.verdict) {
+                    (Some(id), v) if v != Verdict::Match => format!("{}*{id}", c.ours),
+                    (None, v) if v != Verdict::Match => format!("{}*?", c.ours),
+                    _ => c.ours.clone(),
+                },
+            };
+            s.push_str(&format!("{txt:>17}"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Table ids in the comparison, in thesis order.
+pub fn table_ids(r: &Report) -> Vec<String> {
+    r.tables.iter().map(|t| t.table.clone()).collect()
+}
