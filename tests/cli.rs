@@ -1,0 +1,208 @@
+//! The command line at its boundary: exit codes, output files, determinism across thread
+//! counts, and model modules added at run time without a rebuild.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rdaa(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rdaa")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("rdaa runs")
+}
+
+fn repo(p: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+#[test]
+fn same_bytes_with_one_and_two_threads() {
+    let d1 = tempfile::tempdir().unwrap();
+    let d2 = tempfile::tempdir().unwrap();
+    for (dir, n) in [(&d1, "1"), (&d2, "2")] {
+        let o = rdaa(&["run", "studies/thesis.rdaa", "--threads", n, "-q", "--out", dir.path().to_str().unwrap()]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    for f in ["legs.csv", "missions.csv"] {
+        let a = std::fs::read(d1.path().join(f)).unwrap();
+        let b = std::fs::read(d2.path().join(f)).unwrap();
+        assert!(a.len() > 1000, "{f} has content");
+        assert!(a == b, "{f} differs between --threads 1 and --threads 2");
+    }
+}
+
+#[test]
+fn json_output_has_the_same_numbers() {
+    let d = tempfile::tempdir().unwrap();
+    let o = rdaa(&["run", "studies/thesis.rdaa", "-q", "--format", "json", "--out", d.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(d.path().join("missions.json")).unwrap()).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 63, "9 (pipeline, geometry) pairs x 7 missions");
+    let cols: Vec<&str> = v["columns"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+    for c in ["case", "geometry", "mission", "fuel_kg", "final_mass_kg"] {
+        assert!(cols.contains(&c), "missions.json has column {c}");
+    }
+    let units: Vec<&str> = v["columns"].as_array().unwrap().iter().map(|c| c["unit"].as_str().unwrap()).collect();
+    assert_eq!(units[cols.iter().position(|c| *c == "fuel_kg").unwrap()], "kg");
+}
+
+#[test]
+fn output_contract_columns() {
+    let d = tempfile::tempdir().unwrap();
+    let o = rdaa(&["run", "studies/thesis.rdaa", "-q", "--out", d.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let legs = std::fs::read_to_string(d.path().join("legs.csv")).unwrap();
+    let header: Vec<&str> = legs.lines().next().unwrap().split(',').collect();
+    for c in ["case", "geometry", "mission", "leg", "duration_s", "mdot_end_kg_s", "fuel_kg"] {
+        assert!(header.contains(&c), "legs.csv has {c}");
+    }
+    let missions = std::fs::read_to_string(d.path().join("missions.csv")).unwrap();
+    let mh: Vec<&str> = missions.lines().next().unwrap().split(',').collect();
+    for c in ["case", "geometry", "mission", "fuel_kg", "final_mass_kg"] {
+        assert!(mh.contains(&c), "missions.csv has {c}");
+    }
+    // Legs are numbered from 1 and cases are the three models.
+    let first = legs.lines().nth(1).unwrap();
+    assert!(first.starts_with("model_one,point_mass,mission_1,1,"), "{first}");
+    for case in ["model_one", "model_two", "model_three"] {
+        assert!(missions.lines().any(|l| l.starts_with(&format!("{case},"))), "missions.csv has case {case}");
+    }
+}
+
+#[test]
+fn a_new_model_module_in_a_models_folder_needs_no_rebuild() {
+    let dir = tempfile::tempdir().unwrap();
+    let models = dir.path().join("lib");
+    std::fs::create_dir_all(models.join("forward")).unwrap();
+    // A forward-flight induced velocity module the binary has never seen (Glauert, solved
+    // by fixed-point iteration unrolled a few times: a file, not Rust).
+    std::fs::write(
+        models.join("forward/induced.rdaa"),
+        r#"model forward.induced "Hover induced velocity and power, ideal momentum theory" {
+  in thrust: N
+  in rho: kg/m^3
+  in radius: m
+  out v_i: m/s
+  out power: W
+  let area = pi * radius^2
+  v_i = sqrt(thrust / (2 * rho * area))
+  power = thrust * v_i
+}
+"#,
+    )
+    .unwrap();
+    let study = dir.path().join("study.rdaa");
+    std::fs::write(
+        &study,
+        format!(
+            r#"use forward.induced
+import "{}"
+geometry quad {{
+  mass = 2 kg
+  radius = 0.2 m
+}}
+pipeline hover_only {{
+  stage rotor = forward.induced {{ thrust = geometry.mass * 9.80665 m/s^2, rho = 1.225 kg/m^3, radius = geometry.radius }}
+  output P_W = last(rotor.power) [W]
+  output E_Wh = integral(rotor.power) [Wh]
+}}
+study s {{
+  integrator euler step 1 s
+  run hover_only on quad over vertical_climb
+}}
+"#,
+            repo("missions/thesis/vertical_climb.rdaa").display()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = rdaa(&["run", study.to_str().unwrap(), "--models", models.to_str().unwrap(), "-q", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let missions = std::fs::read_to_string(out.join("missions.csv")).unwrap();
+    let row = missions.lines().nth(1).unwrap();
+    let p: f64 = row.split(',').nth_back(1).unwrap().parse().unwrap();
+    let t: f64 = 2.0 * 9.80665;
+    let expect = t * (t / (2.0 * 1.225 * std::f64::consts::PI * 0.04)).sqrt();
+    assert!((p - expect).abs() < 1e-9 * expect, "hover power {p} W, expected {expect} W");
+    // Without the folder the module is not found: a located error, exit 1.
+    let o = rdaa(&["check", study.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("model module `forward.induced` not found"), "{}", text(&o));
+    // `rdaa models` lists it with its units.
+    let o = rdaa(&["models", "--models", models.to_str().unwrap(), "forward"]);
+    let t = text(&o);
+    assert!(t.contains("forward.induced") && t.contains("in  thrust: N") && t.contains("out power: W"), "{t}");
+}
+
+#[test]
+fn a_failed_run_keeps_the_previous_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("legs.csv"), "previous good result\n").unwrap();
+    let bad = dir.path().join("bad.rdaa");
+    std::fs::write(&bad, "geometry g { mass = 1 kg + 1 m }\n").unwrap();
+    let o = rdaa(&["run", bad.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert_eq!(std::fs::read_to_string(out.join("legs.csv")).unwrap(), "previous good result\n");
+    let names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, vec!["legs.csv".to_string()], "no partial or temporary files");
+}
+
+#[test]
+fn output_into_a_file_path_is_an_io_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("not_a_dir");
+    std::fs::write(&file, "keep me").unwrap();
+    let o = rdaa(&["run", "studies/thesis.rdaa", "-q", "--out", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+}
+
+#[test]
+fn exit_codes() {
+    assert_eq!(rdaa(&[]).status.code(), Some(2), "no subcommand is a usage error");
+    assert_eq!(rdaa(&["run", "no/such/file.rdaa"]).status.code(), Some(2), "a missing file is an I/O error");
+    assert_eq!(rdaa(&["check", "studies"]).status.code(), Some(2), "a directory is an I/O error");
+    assert_eq!(rdaa(&["check", "studies/thesis.rdaa"]).status.code(), Some(0));
+    assert_eq!(rdaa(&["run", "studies/thesis.rdaa", "--threads", "0"]).status.code(), Some(2));
+    let o = rdaa(&["--help"]);
+    assert_eq!(o.status.code(), Some(0));
+    for sub in ["check", "run", "graph", "models", "compare"] {
+        let o = rdaa(&[sub, "--help"]);
+        assert!(text(&o).contains("Examples:"), "`rdaa {sub} --help` shows examples");
+    }
+}
+
+#[test]
+fn check_lists_the_departures() {
+    let o = rdaa(&["check", "studies/thesis.rdaa", "--departures"]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("6 dimension departures"), "{t}");
+    assert_eq!(t.matches("because:").count(), 6, "{t}");
+    assert!(t.contains("models/thesis/hover_power.rdaa"), "{t}");
+}
+
+#[test]
+fn graph_is_dot() {
+    let o = rdaa(&["graph", "studies/thesis.rdaa"]);
+    let t = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success());
+    assert!(t.starts_with("digraph"), "{t}");
+    assert!(t.contains("cluster_model_three") && t.contains("energy") && t.contains("->"), "{t}");
+}
+
+#[test]
+fn compare_reports_the_thesis_match() {
+    let d = tempfile::tempdir().unwrap();
+    let o = rdaa(&["run", "studies/thesis.rdaa", "-q", "--out", d.path().to_str().unwrap()]);
+    assert!(o.status.success());
+    let o = rdaa(&["compare", d.path().to_str().unwrap()]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("all        342     0           6  (348 cells)"), "{t}");
+    assert!(!t.contains("UNEXPECTED"), "{t}");
+}
