@@ -106,6 +106,14 @@ pub struct Scope {
     pub what: &'static str,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+enum MemoKey {
+    Un(Un, u32),
+    Bin(Bin, u32, u32),
+    Select(u32, u32, u32),
+    Atmo(u16, u16, u32),
+}
+
 /// Register code under construction.
 pub struct Builder {
     pub init: Vec<f64>,
@@ -113,6 +121,9 @@ pub struct Builder {
     pub names: Vec<String>,
     pub code: [Vec<Op>; 3],
     consts: HashMap<u64, u32>,
+    /// Value numbering: an op already emitted on the same operands is reused (expressions
+    /// are pure, and every operand is read-only while a code section runs).
+    memo: HashMap<MemoKey, u32>,
     pub diags: Vec<Diagnostic>,
     pub departures: Vec<Departure>,
     pub atmospheres: Vec<Atmosphere>,
@@ -132,6 +143,7 @@ impl Builder {
             names: Vec::new(),
             code: [Vec::new(), Vec::new(), Vec::new()],
             consts: HashMap::new(),
+            memo: HashMap::new(),
             diags: Vec::new(),
             departures: Vec::new(),
             atmospheres,
@@ -185,13 +197,23 @@ impl Builder {
         self.code[var as usize - 1].push(op);
     }
 
+    /// The slot of an equal op emitted before, or a new one from `make`.
+    fn memoised(&mut self, key: MemoKey, var: Var, make: impl FnOnce(u32) -> Op) -> u32 {
+        if let Some(&d) = self.memo.get(&key) {
+            return d;
+        }
+        let d = self.temp(var);
+        self.emit(var, make(d));
+        self.memo.insert(key, d);
+        d
+    }
+
     pub fn un(&mut self, f: Un, a: Val, ty: Ty) -> Val {
         if let Operand::Const(x) = a.op {
             return Val::constant(ty, vm::un(f, x));
         }
-        let d = self.temp(a.var);
         let sa = self.slot(a);
-        self.emit(a.var, Op::Un(f, d, sa));
+        let d = self.memoised(MemoKey::Un(f, sa), a.var, |d| Op::Un(f, d, sa));
         Val { ty, var: a.var, op: Operand::Slot(d) }
     }
 
@@ -201,8 +223,7 @@ impl Builder {
         }
         let var = a.var.max(b.var);
         let (sa, sb) = (self.slot(a), self.slot(b));
-        let d = self.temp(var);
-        self.emit(var, Op::Bin(f, d, sa, sb));
+        let d = self.memoised(MemoKey::Bin(f, sa, sb), var, |d| Op::Bin(f, d, sa, sb));
         Val { ty, var, op: Operand::Slot(d) }
     }
 
@@ -213,8 +234,7 @@ impl Builder {
         }
         let var = c.var.max(t.var).max(e.var);
         let (sc, st, se) = (self.slot(c), self.slot(t), self.slot(e));
-        let d = self.temp(var);
-        self.emit(var, Op::Select(d, sc, st, se));
+        let d = self.memoised(MemoKey::Select(sc, st, se), var, |d| Op::Select(d, sc, st, se));
         Val { ty, var, op: Operand::Slot(d) }
     }
 
@@ -224,8 +244,7 @@ impl Builder {
             return Val::constant(ty, self.atmospheres[atm].eval(q, hv));
         }
         let sh = self.slot(h);
-        let d = self.temp(h.var);
-        self.emit(h.var, Op::Atmo(d, atm as u16, q as u16, sh));
+        let d = self.memoised(MemoKey::Atmo(atm as u16, q as u16, sh), h.var, |d| Op::Atmo(d, atm as u16, q as u16, sh));
         Val { ty, var: h.var, op: Operand::Slot(d) }
     }
 

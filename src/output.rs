@@ -266,7 +266,7 @@ pub fn sci(x: f64) -> String {
     if x == 0.0 {
         "0".into()
     } else if x.is_finite() {
-        format!("{x:.4e}")
+        crate::thesis::sci(x, 4)
     } else {
         fmt_f64(x)
     }

@@ -8,7 +8,7 @@ use crate::atmosphere::Atmosphere;
 
 /// Unary functions. Degree variants follow MATLAB (`sind(180)` is exactly 0), because the
 /// thesis code relies on them.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Un {
     Neg,
     Abs,
@@ -35,7 +35,7 @@ pub enum Un {
     IsNan,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Bin {
     Add,
     Sub,

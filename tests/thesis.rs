@@ -93,3 +93,21 @@ fn atmosphere_at_flight_altitude_matches_table_8_1() {
     let a = (1.4 * 286.0 * q("temperature")).sqrt();
     assert!((a - 339.377285450868).abs() < 1e-9, "the printed speed of sound uses R = 286: {a}");
 }
+
+/// The compiled code of Model Three on the single rotor: compiler changes (folding, hoisting,
+/// value numbering) show up here in review.
+#[test]
+fn compiled_model_three_code() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/thesis.rdaa");
+    let search = rdaa::loader::SearchPath::new(&[], Some(&path));
+    let (world, _) = rdaa::loader::load(&path, &search);
+    let (study, _) = rdaa::study::check(&world, None);
+    let study = study.unwrap();
+    let p = study.programs.iter().find(|p| p.pipeline == "model_three" && p.geometry == "single_rotor").unwrap();
+    // Hover and profile power fold to constants; only mass-dependent work is per step.
+    assert_eq!(p.design_code.len(), 0);
+    assert!(p.step_code.len() <= 26, "step code grew to {} ops", p.step_code.len());
+    insta::with_settings!({snapshot_path => "../snapshots/thesis", prepend_module_to_snapshot => false, omit_expression => true}, {
+        insta::assert_snapshot!("disasm_model_three_single_rotor", p.disassemble());
+    });
+}
