@@ -219,6 +219,16 @@ pub fn load(path: &Path, search: &SearchPath) -> (World, Vec<Diagnostic>) {
     (l.world, l.errors)
 }
 
+/// Loads source text that is not in a file (tests, fuzzing). Imports resolve against the
+/// current folder.
+pub fn load_text(name: &str, text: &str, search: &SearchPath) -> (World, Vec<Diagnostic>) {
+    let mut l = Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new() };
+    let fid = l.world.sources.add(name.to_string(), None, text.to_string());
+    l.world.root_file = Some(fid);
+    l.load_file(fid);
+    (l.world, l.errors)
+}
+
 /// Loads one model module by id (for `rdaa models` and standalone checks).
 pub fn load_module(id: &str, search: &SearchPath) -> (World, Vec<Diagnostic>) {
     let mut l = Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new() };

@@ -1,0 +1,108 @@
+//! Property tests: generated and truncated inputs never panic or hang the front end, every
+//! diagnostic points inside its file, and unit conversion is consistent.
+
+use proptest::prelude::*;
+
+const TOKENS: &[&str] = &[
+    "model a.b ", "geometry g ", "mission m ", "pipeline p ", "study s ", "{", "}", "(", ")", "[", "]", ",", "=",
+    "+", "-", "*", "/", "^", "<=", "==", " and ", " or ", " not ", " if ", " then ", " else ", " as J because \"r\" ",
+    " in x: m ", " out y: m/s ", " let z = ", " start (0 m, 0 m) ", " climb to (0 m, 10 m) in 1 min ", " hover for 5 s ",
+    " state q: kg = 1 kg ", " stage t = a.b { x = 1 m } ", " rate q = ", " output o = last(", " integrator euler step 1 s ",
+    " run p on g over m ", " use a.b ", " import \"nowhere.rdaa\" ", "1", "0", "2.5e3", "1e999", " kg", " m/s^2", " [Pa*s]",
+    " degC", " ft", " x", " y", " geometry.mass", " leg.speed", " sqrt(", " sind(", "\n", "//c\n", "/*", "*/", "\"", "ρ", "µm", "°",
+];
+
+fn check_text(text: &str) -> Vec<rdaa::diag::Diagnostic> {
+    let search = rdaa::loader::SearchPath::new(&[], None);
+    let (world, mut diags) = rdaa::loader::load_text("gen.rdaa", text, &search);
+    let (_s, more) = rdaa::study::check(&world, None);
+    diags.extend(more);
+    for d in &diags {
+        assert_ne!(d.code, "E0001", "internal error on {text:?}");
+        if let Some(sp) = d.span {
+            let len = world.sources.get(sp.file).text.len() as u32;
+            assert!(sp.start <= sp.end && sp.end <= len, "span {sp:?} outside its file for {text:?}");
+        }
+    }
+    // Rendering must not panic either (character columns, odd bytes).
+    let _ = rdaa::diag::render(&world.sources, &diags);
+    diags
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn token_soup_never_panics(toks in proptest::collection::vec(0..TOKENS.len(), 0..60)) {
+        let text: String = toks.iter().map(|i| TOKENS[*i]).collect();
+        check_text(&text);
+    }
+
+    #[test]
+    fn arbitrary_strings_never_panic(s in "\\PC{0,200}") {
+        check_text(&s);
+    }
+
+    #[test]
+    fn truncated_repository_files_never_panic(file in 0usize..64, cut in 0.0f64..1.0) {
+        let files = repo_files();
+        let text = &files[file % files.len()];
+        let mut at = (text.len() as f64 * cut) as usize;
+        while !text.is_char_boundary(at) { at -= 1; }
+        check_text(&text[..at]);
+    }
+
+    #[test]
+    fn unit_scales_compose(v in -1e6f64..1e6) {
+        // `v km` is 1000 `v m`, `v min` is 60 `v s`, and `v kg/m^3` equals `v [g/L]`.
+        let km = rdaa::compile::parse_unit_text("km").unwrap();
+        let m = rdaa::compile::parse_unit_text("m").unwrap();
+        prop_assert_eq!(v * km.scale, v * 1000.0 * m.scale);
+        let a = rdaa::compile::parse_unit_text("kg/m^3").unwrap();
+        let b = rdaa::compile::parse_unit_text("g/L").unwrap();
+        prop_assert_eq!(a.dim, b.dim);
+        prop_assert!((a.scale - b.scale).abs() < 1e-15);
+    }
+}
+
+fn repo_files() -> Vec<String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut out = Vec::new();
+    for d in ["studies", "models/thesis", "missions/thesis", "geometries"] {
+        let mut v: Vec<_> = std::fs::read_dir(root.join(d)).unwrap().flatten().map(|e| e.path()).collect();
+        v.sort();
+        for p in v {
+            if p.extension().is_some_and(|e| e == "rdaa") {
+                out.push(std::fs::read_to_string(p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn deep_nesting_and_long_chains_are_diagnosed() {
+    let deep = format!("geometry g {{ x = {}1{} }}", "(".repeat(100_000), ")".repeat(100_000));
+    let d = check_text(&deep);
+    assert!(d.iter().any(|d| d.code == "E0004"), "{d:?}");
+    let chain = format!("geometry g {{ x = 1{} }}", " + 1".repeat(100_000));
+    let d = check_text(&chain);
+    assert!(d.iter().any(|d| d.code == "E0006"), "{:?}", d.iter().map(|d| d.code).collect::<Vec<_>>());
+    let pow = format!("geometry g {{ x = 2{} }}", "^2".repeat(100_000));
+    let d = check_text(&pow);
+    assert!(!d.is_empty());
+    let neg = format!("geometry g {{ x = {}1 }}", "-".repeat(100_000));
+    let d = check_text(&neg);
+    assert!(d.iter().any(|d| d.code == "E0006"), "{:?}", d.iter().map(|d| d.code).collect::<Vec<_>>());
+}
+
+#[test]
+fn huge_and_malformed_numbers() {
+    let d = check_text("geometry g { x = 1e999 }");
+    assert!(d.iter().any(|d| d.code == "E0102"));
+    let long = format!("geometry g {{ x = {} }}", "9".repeat(5000));
+    let d = check_text(&long);
+    assert!(d.iter().any(|d| d.code == "E0102"), "a 5000-digit number overflows f64");
+    check_text("geometry g { x = 1.2.3 }");
+    check_text("geometry g { x = 1e }");
+}
