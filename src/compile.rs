@@ -223,7 +223,12 @@ impl Builder {
         }
         let var = a.var.max(b.var);
         let (sa, sb) = (self.slot(a), self.slot(b));
-        let d = self.memoised(MemoKey::Bin(f, sa, sb), var, |d| Op::Bin(f, d, sa, sb));
+        // `x^2` runs as `x*x` (the VM's definition of a square), without the call.
+        let d = if f == Bin::Pow && b.const_value() == Some(2.0) {
+            self.memoised(MemoKey::Bin(Bin::Mul, sa, sa), var, |d| Op::Mul(d, sa, sa))
+        } else {
+            self.memoised(MemoKey::Bin(f, sa, sb), var, |d| Op::bin(f, d, sa, sb))
+        };
         Val { ty, var, op: Operand::Slot(d) }
     }
 

@@ -7,7 +7,6 @@ use rayon::prelude::*;
 
 use crate::study::{MissionData, Program, Study};
 use crate::syntax::ast::Reduction;
-use crate::vm;
 
 /// Per-output reduction state.
 #[derive(Clone, Copy, Debug)]
@@ -96,13 +95,44 @@ pub fn run_case(p: &Program, m: &MissionData, dt: f64, slots: &mut Vec<f64>) -> 
     run_design(p, m, dt, slots)
 }
 
+/// How an output is reduced, decided once per run rather than per step.
+#[derive(Clone, Copy)]
+enum Track {
+    /// Read the slot after the leg's last step (`last`, `first` of a non-state slot).
+    Deferred,
+    /// Accumulate every step.
+    EveryStep,
+    /// `end(state)`: read the state after the leg.
+    State(usize),
+}
+
 /// Like [`run_case`] but with the slots already initialised (design inputs set).
 pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> CaseResult {
     let atm = p.atmospheres.as_slice();
-    vm::run(&p.design_code, slots, atm);
+    p.design_code.run(slots, atm);
     for s in &p.states {
         slots[s.slot as usize] = slots[s.init as usize];
     }
+    let is_state = |slot: u32| p.states.iter().any(|s| s.slot == slot);
+    let tracks: Vec<Track> = p
+        .outputs
+        .iter()
+        .map(|o| match (o.state, o.reduction) {
+            (Some(si), _) => Track::State(si),
+            (None, Reduction::Last | Reduction::First) if !is_state(o.slot) => Track::Deferred,
+            _ => Track::EveryStep,
+        })
+        .collect();
+    let every: Vec<(usize, u32, Reduction)> =
+        p.outputs.iter().enumerate().filter(|(i, _)| matches!(tracks[*i], Track::EveryStep)).map(|(i, o)| (i, o.slot, o.reduction)).collect();
+    let firsts: Vec<(usize, u32)> = p
+        .outputs
+        .iter()
+        .enumerate()
+        .filter(|(i, o)| matches!(tracks[*i], Track::Deferred) && o.reduction == Reduction::First)
+        .map(|(i, o)| (i, o.slot))
+        .collect();
+    let rates: Vec<(usize, usize)> = p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize))).collect();
     let nout = p.outputs.len();
     let mut mission_acc = vec![Acc::EMPTY; nout];
     let mut legs = Vec::with_capacity(m.legs.len());
@@ -111,40 +141,66 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
         for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
             slots[*slot as usize] = v;
         }
-        vm::run(&p.leg_code, slots, atm);
+        p.leg_code.run(slots, atm);
         let mut acc = vec![Acc::EMPTY; nout];
         let (n, last_dt) = steps_of(leg.duration, dt);
         for k in 0..n {
             let h = if k + 1 == n { last_dt } else { dt };
-            vm::run(&p.step_code, slots, atm);
-            for (i, o) in p.outputs.iter().enumerate() {
-                let v = slots[o.slot as usize];
-                acc[i].push(v, h, o.reduction);
-                mission_acc[i].push(v, h, o.reduction);
+            p.step_code.run(slots, atm);
+            if k == 0 {
+                for &(i, s) in &firsts {
+                    acc[i].first = slots[s as usize];
+                }
+            }
+            for &(i, s, red) in &every {
+                let v = slots[s as usize];
+                acc[i].push(v, h, red);
+                mission_acc[i].push(v, h, red);
             }
             // Euler: every rate is read before any state changes.
-            for s in &p.states {
-                if let Some(r) = s.rate {
-                    let next = slots[s.slot as usize] + slots[r as usize] * h;
-                    slots[s.slot as usize] = next;
-                }
+            for &(s, r) in &rates {
+                slots[s] += slots[r] * h;
             }
         }
         total_steps += n;
-        legs.push(finish(p, &acc, slots));
+        let row: Vec<f64> = p
+            .outputs
+            .iter()
+            .enumerate()
+            .map(|(i, o)| match tracks[i] {
+                Track::State(si) => slots[p.states[si].slot as usize],
+                Track::Deferred if n == 0 => f64::NAN,
+                Track::Deferred if o.reduction == Reduction::First => acc[i].first,
+                Track::Deferred => slots[o.slot as usize],
+                Track::EveryStep => acc[i].value(o.reduction),
+            })
+            .collect();
+        if n > 0 {
+            for (i, o) in p.outputs.iter().enumerate() {
+                if let Track::Deferred = tracks[i] {
+                    match o.reduction {
+                        Reduction::First if mission_acc[i].n == 0 => {
+                            mission_acc[i].first = row[i];
+                            mission_acc[i].n = 1;
+                        }
+                        Reduction::Last => mission_acc[i].last = row[i],
+                        _ => {}
+                    }
+                }
+            }
+        }
+        legs.push(row);
     }
-    CaseResult { legs, mission: finish(p, &mission_acc, slots), steps: total_steps }
-}
-
-fn finish(p: &Program, acc: &[Acc], slots: &[f64]) -> Vec<f64> {
-    p.outputs
+    let mission = p
+        .outputs
         .iter()
-        .zip(acc)
-        .map(|(o, a)| match o.state {
-            Some(si) => slots[p.states[si].slot as usize],
-            None => a.value(o.reduction),
+        .enumerate()
+        .map(|(i, o)| match tracks[i] {
+            Track::State(si) => slots[p.states[si].slot as usize],
+            _ => mission_acc[i].value(o.reduction),
         })
-        .collect()
+        .collect();
+    CaseResult { legs, mission, steps: total_steps }
 }
 
 /// Runs every case of the study, in parallel, results in case order.

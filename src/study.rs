@@ -12,7 +12,7 @@ use crate::loader::{Sourced, World};
 use crate::plan;
 use crate::syntax::ast::{self, Expr, ExprKind, LegKind, ModelMember, PipelineMember, Reduction};
 use crate::units::{Dim, Ratio};
-use crate::vm::Op;
+use crate::vm::Code;
 
 // ---------------------------------------------------------------- legs
 
@@ -516,9 +516,9 @@ pub struct Program {
     pub pipeline: String,
     pub geometry: String,
     pub init: Vec<f64>,
-    pub design_code: Vec<Op>,
-    pub leg_code: Vec<Op>,
-    pub step_code: Vec<Op>,
+    pub design_code: Code,
+    pub leg_code: Code,
+    pub step_code: Code,
     /// Slot of each leg quantity, in [`LEG_FIELDS`] then [`LEG_FLAGS`] order.
     pub leg_slots: Vec<u32>,
     pub states: Vec<StateSpec>,
@@ -543,11 +543,11 @@ impl Program {
         format!(
             "# design ({} ops)\n{}# leg ({} ops)\n{}# step ({} ops)\n{}",
             self.design_code.len(),
-            crate::vm::disassemble(&self.design_code, &name),
+            crate::vm::disassemble(self.design_code.ops(), &name),
             self.leg_code.len(),
-            crate::vm::disassemble(&self.leg_code, &name),
+            crate::vm::disassemble(self.leg_code.ops(), &name),
             self.step_code.len(),
-            crate::vm::disassemble(&self.step_code, &name)
+            crate::vm::disassemble(self.step_code.ops(), &name)
         )
     }
 }
@@ -841,9 +841,9 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
         pipeline: pipe.name.name.clone(),
         geometry: g.name.clone(),
         init: b.init.clone(),
-        design_code,
-        leg_code,
-        step_code,
+        design_code: Code::new(design_code),
+        leg_code: Code::new(leg_code),
+        step_code: Code::new(step_code),
         leg_slots,
         states: states.into_iter().map(|s| s.0).collect(),
         outputs,

@@ -56,15 +56,89 @@ pub enum Bin {
     Or,
 }
 
-/// One instruction. Slot indices are `u32`; the whole op is 16 bytes.
+/// One instruction (16 bytes). The four arithmetic operators have their own variants so the
+/// dispatch is one `match`, not two.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Op {
+    Add(u32, u32, u32),
+    Sub(u32, u32, u32),
+    Mul(u32, u32, u32),
+    Div(u32, u32, u32),
     Un(Un, u32, u32),
     Bin(Bin, u32, u32, u32),
     /// dst, condition, then, else (both branches are already computed: expressions are pure).
     Select(u32, u32, u32, u32),
     /// dst, atmosphere index, quantity index, altitude slot.
     Atmo(u32, u16, u16, u32),
+}
+
+impl Op {
+    /// The op for `f` on slots: arithmetic gets its direct variant.
+    pub fn bin(f: Bin, d: u32, a: u32, b: u32) -> Op {
+        match f {
+            Bin::Add => Op::Add(d, a, b),
+            Bin::Sub => Op::Sub(d, a, b),
+            Bin::Mul => Op::Mul(d, a, b),
+            Bin::Div => Op::Div(d, a, b),
+            _ => Op::Bin(f, d, a, b),
+        }
+    }
+    fn max_slot(&self) -> u32 {
+        match *self {
+            Op::Add(d, a, b) | Op::Sub(d, a, b) | Op::Mul(d, a, b) | Op::Div(d, a, b) | Op::Bin(_, d, a, b) => d.max(a).max(b),
+            Op::Un(_, d, a) => d.max(a),
+            Op::Select(d, c, t, e) => d.max(c).max(t).max(e),
+            Op::Atmo(d, _, _, h) => d.max(h),
+        }
+    }
+}
+
+/// A list of ops with the highest slot it touches, so a run checks the slot vector once
+/// instead of at every access.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Code {
+    ops: Vec<Op>,
+    /// One past the highest slot index used (0 when empty).
+    needs: usize,
+}
+
+impl Code {
+    pub fn new(ops: Vec<Op>) -> Code {
+        let needs = ops.iter().map(|o| o.max_slot() as usize + 1).max().unwrap_or(0);
+        Code { ops, needs }
+    }
+    pub fn ops(&self) -> &[Op] {
+        &self.ops
+    }
+    pub fn len(&self) -> usize {
+        self.ops.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.ops.is_empty()
+    }
+
+    /// Runs the code over `slots`. Hot: called once per step.
+    #[inline]
+    pub fn run(&self, slots: &mut [f64], atmospheres: &[Atmosphere]) {
+        assert!(slots.len() >= self.needs, "slot vector too short for this code");
+        let s = slots.as_mut_ptr();
+        // SAFETY: every index in `ops` is below `self.needs` (computed in `new`, the only
+        // constructor), and `slots.len() >= self.needs` was just checked.
+        let get = |i: u32| unsafe { *s.add(i as usize) };
+        let set = |i: u32, v: f64| unsafe { *s.add(i as usize) = v };
+        for op in &self.ops {
+            match *op {
+                Op::Add(d, a, b) => set(d, get(a) + get(b)),
+                Op::Sub(d, a, b) => set(d, get(a) - get(b)),
+                Op::Mul(d, a, b) => set(d, get(a) * get(b)),
+                Op::Div(d, a, b) => set(d, get(a) / get(b)),
+                Op::Un(f, d, a) => set(d, un(f, get(a))),
+                Op::Bin(f, d, a, b) => set(d, bin(f, get(a), get(b))),
+                Op::Select(d, c, t, e) => set(d, if get(c) != 0.0 { get(t) } else { get(e) }),
+                Op::Atmo(d, atm, q, h) => set(d, atmospheres[atm as usize].eval(q as usize, get(h))),
+            }
+        }
+    }
 }
 
 #[inline(always)]
@@ -121,7 +195,15 @@ pub fn bin(f: Bin, x: f64, y: f64) -> f64 {
         Bin::Sub => x - y,
         Bin::Mul => x * y,
         Bin::Div => x / y,
-        Bin::Pow => x.powf(y),
+        // Squares are exact products (as LLVM assumes when it folds `powf(x, 2.0)`), and the
+        // fast path matters: squares are the most common power in rotor models.
+        Bin::Pow => {
+            if y == 2.0 {
+                x * x
+            } else {
+                x.powf(y)
+            }
+        }
         Bin::Min => {
             if x.is_nan() || y.is_nan() {
                 f64::NAN
@@ -192,36 +274,15 @@ pub fn cosd(x: f64) -> f64 {
     }
 }
 
-/// Runs `code` over `slots`. Hot: called once per step.
-#[inline]
-pub fn run(code: &[Op], slots: &mut [f64], atmospheres: &[Atmosphere]) {
-    for op in code {
-        match *op {
-            Op::Bin(f, d, a, c) => {
-                let v = bin(f, slots[a as usize], slots[c as usize]);
-                slots[d as usize] = v;
-            }
-            Op::Un(f, d, a) => {
-                let v = un(f, slots[a as usize]);
-                slots[d as usize] = v;
-            }
-            Op::Select(d, c, t, e) => {
-                let v = if slots[c as usize] != 0.0 { slots[t as usize] } else { slots[e as usize] };
-                slots[d as usize] = v;
-            }
-            Op::Atmo(d, atm, q, h) => {
-                let v = atmospheres[atm as usize].eval(q as usize, slots[h as usize]);
-                slots[d as usize] = v;
-            }
-        }
-    }
-}
-
 /// Human-readable listing of compiled code (snapshotted, so compiler changes show in review).
 pub fn disassemble(code: &[Op], name: &dyn Fn(u32) -> String) -> String {
     let mut out = String::new();
     for op in code {
         let line = match *op {
+            Op::Add(d, a, c) => format!("{} = Add {} {}", name(d), name(a), name(c)),
+            Op::Sub(d, a, c) => format!("{} = Sub {} {}", name(d), name(a), name(c)),
+            Op::Mul(d, a, c) => format!("{} = Mul {} {}", name(d), name(a), name(c)),
+            Op::Div(d, a, c) => format!("{} = Div {} {}", name(d), name(a), name(c)),
             Op::Bin(f, d, a, c) => format!("{} = {:?} {} {}", name(d), f, name(a), name(c)),
             Op::Un(f, d, a) => format!("{} = {:?} {}", name(d), f, name(a)),
             Op::Select(d, c, t, e) => format!("{} = if {} then {} else {}", name(d), name(c), name(t), name(e)),
