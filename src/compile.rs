@@ -104,6 +104,9 @@ pub struct Scope {
     pub atmospheres: HashMap<String, usize>,
     /// What the bare names are, for messages ("model input", "geometry parameter").
     pub what: &'static str,
+    /// Names (and dotted heads) whose definition failed with an error already reported:
+    /// their uses fail silently instead of piling follow-on errors onto the real one.
+    pub poisoned: std::collections::HashSet<String>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
@@ -362,6 +365,9 @@ impl Builder {
 
     fn lookup(&mut self, parts: &[Ident], scope: &Scope, span: Span) -> Option<Val> {
         let first = &parts[0];
+        if scope.poisoned.contains(&first.name) {
+            return None;
+        }
         if parts.len() == 1 {
             if let Some(v) = scope.locals.get(&first.name) {
                 return Some(*v);

@@ -178,17 +178,18 @@ fn snippet(sources: &Sources, span: Span, label: Option<&str>, mark: char, out: 
     let start = floor_char_boundary(text, span.start as usize);
     let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
     let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
-    let line_text: String = text[line_start..line_end]
-        .chars()
-        .map(|c| if c == '\t' { ' ' } else if c.is_control() { '?' } else { c })
-        .collect();
+    let raw = text[line_start..line_end].strip_suffix('\r').unwrap_or(&text[line_start..line_end]);
+    let line_text: Vec<char> = raw.chars().map(|c| if c == '\t' { ' ' } else if c.is_control() { '?' } else { c }).collect();
     let end = floor_char_boundary(text, (span.end as usize).clamp(start, line_end));
     let width = text[start..end].chars().count().max(1);
-    let gutter = line.to_string().len();
+    let gutter = line.to_string().len().max(3);
+    // Long lines show a window around the span, so the underline stays on screen.
+    let first = if col > 120 { col - 60 } else { 1 };
+    let shown: String = line_text.iter().skip(first - 1).take(200).collect();
+    let prefix = if first > 1 { "..." } else { "" };
     let _ = writeln!(out, "{:gutter$} |", "");
-    let shown: String = line_text.chars().take(200).collect();
-    let _ = writeln!(out, "{line} | {shown}");
-    let pad = " ".repeat(col - 1);
+    let _ = writeln!(out, "{line:>gutter$} | {prefix}{shown}");
+    let pad = " ".repeat(col - first + prefix.len());
     let marks: String = std::iter::repeat(mark).take(width.min(200)).collect();
     match label {
         Some(l) => {

@@ -25,7 +25,7 @@ pub enum Root {
 impl Root {
     pub fn describe(&self) -> String {
         match self {
-            Root::Dir { path, origin } => format!("{} ({origin})", path.display()),
+            Root::Dir { path, origin } => format!("{} ({origin})", shown_path(path)),
             Root::Embedded => "<builtin> (embedded in the rdaa binary)".into(),
         }
     }
@@ -373,7 +373,7 @@ impl Loader<'_> {
         let path = base.join(&s.value);
         let canon = canonical(&path);
         if self.stack.contains(&canon) {
-            let chain: Vec<String> = self.stack.iter().map(|p| p.display().to_string()).collect();
+            let chain: Vec<String> = self.stack.iter().map(|p| shown_path(p)).collect();
             self.errors.push(
                 Diagnostic::error("E0204", format!("import cycle: `{}` imports itself through other files", s.value))
                     .at(s.span)
@@ -394,7 +394,7 @@ impl Loader<'_> {
             Err(msg) => self.errors.push(
                 Diagnostic::error("E0205", format!("cannot import `{}`: {msg}", s.value))
                     .at(s.span)
-                    .label(format!("looked for {}", path.display()))
+                    .label(format!("looked for {}", shown_path(&path)))
                     .hint("import paths are relative to the file that imports them"),
             ),
         }
@@ -461,10 +461,10 @@ impl Loader<'_> {
 /// A path as the user would like to read it: relative to the current folder when inside it.
 pub fn shown_path(p: &Path) -> String {
     if let Ok(cwd) = std::env::current_dir() {
-        if let Ok(abs) = std::fs::canonicalize(p) {
-            if let Ok(rel) = abs.strip_prefix(&cwd) {
-                return rel.display().to_string();
-            }
+        let cwd = std::fs::canonicalize(&cwd).unwrap_or(cwd);
+        let abs = std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+        if let Ok(rel) = abs.strip_prefix(&cwd) {
+            return rel.display().to_string();
         }
     }
     p.display().to_string()

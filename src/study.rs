@@ -234,7 +234,16 @@ pub fn resolve_geometry(world: &World, name: &ast::Ident, overrides: &[ast::Para
     };
     loop {
         if chain.iter().any(|c: &&Sourced<ast::Geometry>| c.item.name.name == cur.item.name.name) {
-            diags.push(Diagnostic::error("E0411", format!("geometry `{}` extends itself", cur.item.name.name)).at(cur.item.name.span).hint("remove the `extends` cycle"));
+            let names: Vec<&str> = chain.iter().map(|c| c.item.name.name.as_str()).chain([cur.item.name.name.as_str()]).collect();
+            // Report a cycle once, from its first-declared member.
+            let first = world.geometries.iter().position(|g| chain.iter().any(|c| c.item.name.name == g.item.name.name)).unwrap_or(0);
+            if world.geometries[first].item.name.name == name.name {
+                diags.push(
+                    Diagnostic::error("E0411", format!("geometry `{}` extends itself: {}", name.name, names.join(" -> ")))
+                        .at(name.span)
+                        .hint("remove one `extends` of the cycle"),
+                );
+            }
             return None;
         }
         chain.push(cur);
@@ -286,7 +295,10 @@ pub fn compile_geometry(b: &mut Builder, g: &GeometryDef, scope: &Scope, design_
     sc.locals.clear();
     let mut out = HashMap::new();
     for p in &g.params {
-        let Some(v) = b.expr(&p.value, &sc) else { continue };
+        let Some(v) = b.expr(&p.value, &sc) else {
+            sc.poisoned.insert(p.name.name.clone());
+            continue;
+        };
         if let Some(u) = &p.unit {
             if let Some(unit) = b.unit(u) {
                 if !fits(&v.ty, &unit.dim) {
@@ -350,11 +362,12 @@ pub fn inline_model(b: &mut Builder, model: &ast::Model, bindings: &[(ast::Ident
         scope.locals.insert(name.name.clone(), v);
     };
     for m in &model.members {
+        'member: {
         match m {
             ModelMember::Input { name, unit, default } => {
                 let Some(u) = b.unit(unit) else {
                     ok = false;
-                    continue;
+                    break 'member;
                 };
                 let bound = bindings.iter().find(|(n, _)| n.name == name.name);
                 let v = match (bound, default) {
@@ -368,19 +381,19 @@ pub fn inline_model(b: &mut Builder, model: &ast::Model, bindings: &[(ast::Ident
                                     .hint("convert the bound value, or if the mismatch is deliberate write `(...) as UNIT because \"reason\"`"),
                             );
                             ok = false;
-                            continue;
+                            break 'member;
                         }
                         Val { ty: Ty::Num(u.dim), ..*v }
                     }
                     (None, Some(def)) => {
                         let Some(v) = b.expr(def, &Scope { what: "model", ..Scope::default() }) else {
                             ok = false;
-                            continue;
+                            break 'member;
                         };
                         if !fits(&v.ty, &u.dim) {
                             b.error(Diagnostic::error("E0423", format!("the default of input `{}` is {}, declared {}", name.name, show_ty(&v.ty), u.dim)).at(def.span));
                             ok = false;
-                            continue;
+                            break 'member;
                         }
                         Val { ty: Ty::Num(u.dim), ..v }
                     }
@@ -393,7 +406,7 @@ pub fn inline_model(b: &mut Builder, model: &ast::Model, bindings: &[(ast::Ident
                                 .hint(format!("add `{} = <expression>` to the stage's bindings", name.name)),
                         );
                         ok = false;
-                        continue;
+                        break 'member;
                     }
                 };
                 define(b, &mut scope, name, v);
@@ -410,7 +423,7 @@ pub fn inline_model(b: &mut Builder, model: &ast::Model, bindings: &[(ast::Ident
             ModelMember::Let { name, unit, value } => {
                 let Some(v) = b.expr(value, &scope) else {
                     ok = false;
-                    continue;
+                    break 'member;
                 };
                 if let Some(u) = unit {
                     if let Some(un) = b.unit(u) {
@@ -422,7 +435,7 @@ pub fn inline_model(b: &mut Builder, model: &ast::Model, bindings: &[(ast::Ident
                                     .note(u.span, "declared here"),
                             );
                             ok = false;
-                            continue;
+                            break 'member;
                         }
                     }
                 }
@@ -437,11 +450,11 @@ pub fn inline_model(b: &mut Builder, model: &ast::Model, bindings: &[(ast::Ident
                     };
                     b.error(Diagnostic::error("E0427", msg).at(name.span).hint(format!("declare it first with `out {}: <unit>`, or use `let` for a local value", name.name)));
                     ok = false;
-                    continue;
+                    break 'member;
                 };
                 let Some(v) = b.expr(value, &scope) else {
                     ok = false;
-                    continue;
+                    break 'member;
                 };
                 if !fits(&v.ty, &dim) {
                     b.error(
@@ -452,7 +465,7 @@ pub fn inline_model(b: &mut Builder, model: &ast::Model, bindings: &[(ast::Ident
                             .hint("fix the formula, or if the printed model really mixes dimensions write `(...) as UNIT because \"reason\"`"),
                     );
                     ok = false;
-                    continue;
+                    break 'member;
                 }
                 if outputs.contains_key(&name.name) {
                     b.error(Diagnostic::error("E0429", format!("output `{}` is assigned twice", name.name)).at(name.span));
@@ -460,6 +473,13 @@ pub fn inline_model(b: &mut Builder, model: &ast::Model, bindings: &[(ast::Ident
                 let v = Val { ty: Ty::Num(dim), ..v };
                 outputs.insert(name.name.clone(), v);
                 define(b, &mut scope, name, v);
+            }
+        }
+        }
+        // A definition that failed poisons its name, so its uses add no follow-on errors.
+        if let ModelMember::Input { name, .. } | ModelMember::Let { name, .. } | ModelMember::Assign { name, .. } = m {
+            if !scope.locals.contains_key(&name.name) {
+                scope.poisoned.insert(name.name.clone());
             }
         }
     }
@@ -580,6 +600,12 @@ fn refs(e: &Expr, out: &mut Vec<(String, Span)>) {
     }
 }
 
+fn refs_poisoned(e: &Expr, scope: &Scope) -> bool {
+    let mut r = Vec::new();
+    refs(e, &mut r);
+    r.iter().any(|(n, _)| scope.poisoned.contains(n))
+}
+
 pub struct Compiled {
     pub program: Option<Program>,
     pub diags: Vec<Diagnostic>,
@@ -624,6 +650,7 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
     let mut state_group = HashMap::new();
     for m in &pipe.members {
         if let PipelineMember::State { name, unit, init } = m {
+            scope.poisoned.insert(name.name.clone());
             let Some(u) = b.unit(unit) else { continue };
             let init_scope = Scope { locals: HashMap::new(), ..scope.clone() };
             let Some(iv) = b.expr(init, &init_scope) else { continue };
@@ -646,6 +673,7 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
             let slot = b.input_slot(&name.name, Var::Step);
             let init_slot = b.slot(iv);
             let v = Val { ty: Ty::Num(u.dim), var: Var::Step, op: Operand::Slot(slot) };
+            scope.poisoned.remove(&name.name);
             scope.locals.insert(name.name.clone(), v);
             state_group.insert(name.name.clone(), v);
             states.push((StateSpec { name: name.name.clone(), slot, init: init_slot, rate: None }, u.dim, name.span));
@@ -703,6 +731,8 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
         }
     };
     for i in order {
+        // Poisoned until defined: a failed stage or let adds no follow-on errors.
+        scope.poisoned.insert(nodes[i].name.clone());
         match members[i] {
             PipelineMember::Stage { name, module, bindings, span } => {
                 let Some(model) = world.models.get(&module.name) else {
@@ -728,6 +758,7 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                     for (k, v) in &outs {
                         b.name_slot(*v, &format!("{}.{k}", name.name));
                     }
+                    scope.poisoned.remove(&name.name);
                     scope.groups.insert(name.name.clone(), outs);
                 }
             }
@@ -742,6 +773,7 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                     }
                 }
                 b.name_slot(v, &name.name);
+                scope.poisoned.remove(&name.name);
                 scope.locals.insert(name.name.clone(), v);
             }
             _ => {}
@@ -755,6 +787,9 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
         match m {
             PipelineMember::Rate { name, value } => {
                 let Some(si) = states.iter().position(|s| s.0.name == name.name) else {
+                    if scope.poisoned.contains(&name.name) {
+                        continue;
+                    }
                     b.error(Diagnostic::error("E0445", format!("`rate {}` names no state", name.name)).at(name.span).hint(format!("declare `state {}: <unit> = <initial value>`", name.name)));
                     continue;
                 };
@@ -788,6 +823,9 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                         _ => None,
                     };
                     let Some(si) = st else {
+                        if refs_poisoned(value, &scope) {
+                            continue;
+                        }
                         b.error(Diagnostic::error("E0448", "`end(...)` takes the name of a state").at(value.span).hint("`end(mass)` reports the state's value after the last step"));
                         continue;
                     };
@@ -904,7 +942,7 @@ pub fn atmospheres(world: &World, diags: &mut Vec<Diagnostic>) -> Vec<Atmosphere
                         diags.push(
                             Diagnostic::error("E0460", format!("cannot load atmosphere table `{}`: {msg}", s.value))
                                 .at(s.span)
-                                .label(format!("read from {}", path.display()))
+                                .label(format!("read from {}", crate::loader::shown_path(&path)))
                                 .hint("a table is a CSV with headers like `altitude [m],density [kg/m^3]`; paths are relative to this file"),
                         );
                         Atmosphere::Table(atmosphere::Table { name: String::new(), altitude: vec![0.0, 1.0], columns: vec![None; atmosphere::QUANTITIES.len()] })

@@ -91,6 +91,14 @@ fn deep_nesting_and_long_chains_are_diagnosed() {
     let pow = format!("geometry g {{ x = 2{} }}", "^2".repeat(100_000));
     let d = check_text(&pow);
     assert!(!d.is_empty());
+    for n in [2_000, 15_000, 40_000] {
+        let pow = format!("model t.f {{\n out y: 1\n y = {}1\n}}", "2^".repeat(n));
+        let d = check_text(&pow);
+        assert!(d.iter().any(|d| matches!(d.code, "E0006" | "E0005")), "{n} chained ^: {:?}", d.iter().map(|d| d.code).collect::<Vec<_>>());
+        let ifs = format!("model t.f {{\n out y: 1\n y = {}0\n}}", "if true then 1 else ".repeat(n));
+        let d = check_text(&ifs);
+        assert!(d.iter().any(|d| matches!(d.code, "E0006" | "E0005")), "{n} nested if: {:?}", d.iter().map(|d| d.code).collect::<Vec<_>>());
+    }
     let neg = format!("geometry g {{ x = {}1 }}", "-".repeat(100_000));
     let d = check_text(&neg);
     assert!(d.iter().any(|d| d.code == "E0006"), "{:?}", d.iter().map(|d| d.code).collect::<Vec<_>>());

@@ -55,35 +55,60 @@ fn prescan(file: FileId, text: &str) -> Option<Diagnostic> {
         );
     }
     let mut depth = 0usize;
-    let mut in_string = false;
-    let mut in_line_comment = false;
     let bytes = text.as_bytes();
     let mut i = 0;
     while i < bytes.len() {
-        let b = bytes[i];
-        if in_line_comment {
-            in_line_comment = b != b'\n';
-        } else if in_string {
-            in_string = b != b'"' && b != b'\n';
-        } else {
-            match b {
-                b'"' => in_string = true,
-                b'/' if bytes.get(i + 1) == Some(&b'/') => in_line_comment = true,
-                b'#' => in_line_comment = true,
-                b'(' | b'[' | b'{' => {
-                    depth += 1;
-                    if depth > MAX_NESTING {
+        match bytes[i] {
+            b'"' => {
+                // Strings end on the same line; an open one is the user's real problem, and
+                // naming it beats pest's "expected a string".
+                let close = bytes[i + 1..].iter().position(|&c| c == b'"' || c == b'\n');
+                match close {
+                    Some(k) if bytes[i + 1 + k] == b'"' => i += k + 1,
+                    _ => {
                         return Some(
-                            Diagnostic::error("E0004", format!("brackets nested more than {MAX_NESTING} deep"))
+                            Diagnostic::error("E0103", "unterminated string")
                                 .at(Span::new(file, i, i + 1))
-                                .label("too deep here")
-                                .hint("split the expression with `let` definitions"),
-                        );
+                                .label("this string is not closed on its line")
+                                .hint("add the closing `\"`; strings cannot span lines"),
+                        )
                     }
                 }
-                b')' | b']' | b'}' => depth = depth.saturating_sub(1),
-                _ => {}
             }
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'#' => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'/' if bytes.get(i + 1) == Some(&b'*') => match text[i + 2..].find("*/") {
+                Some(k) => i += k + 3,
+                None => {
+                    return Some(
+                        Diagnostic::error("E0104", "unterminated block comment")
+                            .at(Span::new(file, i, i + 2))
+                            .label("this comment is never closed")
+                            .hint("close it with `*/`"),
+                    )
+                }
+            },
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(
+                        Diagnostic::error("E0004", format!("brackets nested more than {MAX_NESTING} deep"))
+                            .at(Span::new(file, i, i + 1))
+                            .label("too deep here")
+                            .hint("split the expression with `let` definitions"),
+                    );
+                }
+            }
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
         }
         i += 1;
     }
@@ -93,7 +118,7 @@ fn prescan(file: FileId, text: &str) -> Option<Diagnostic> {
 fn parse_inner(file: FileId, text: &str) -> Result<File, Vec<Diagnostic>> {
     pest::set_call_limit(std::num::NonZeroUsize::new(20_000_000));
     let mut pairs = RdaaParser::parse(Rule::file, text).map_err(|e| vec![pest_error(file, text, e)])?;
-    let mut lw = Lower { file, errors: Vec::new() };
+    let mut lw = Lower { file, errors: Vec::new(), depth: 0 };
     let top = pairs.next().expect("the file rule always yields one pair");
     let mut items = Vec::new();
     for p in top.into_inner() {
@@ -117,7 +142,7 @@ pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Vec<Diagnostic>> {
         return Err(vec![d]);
     }
     let mut pairs = RdaaParser::parse(Rule::expr_only, text).map_err(|e| vec![pest_error(file, text, e)])?;
-    let mut lw = Lower { file, errors: Vec::new() };
+    let mut lw = Lower { file, errors: Vec::new(), depth: 0 };
     let p = pairs.next().unwrap().into_inner().next().unwrap();
     let e = lw.expr(p);
     if lw.errors.is_empty() {
@@ -130,7 +155,7 @@ pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Vec<Diagnostic>> {
 /// Parses a unit expression alone (CSV headers).
 pub fn parse_unit(file: FileId, text: &str) -> Result<UnitExpr, Vec<Diagnostic>> {
     let mut pairs = RdaaParser::parse(Rule::unit_only, text).map_err(|e| vec![pest_error(file, text, e)])?;
-    let mut lw = Lower { file, errors: Vec::new() };
+    let mut lw = Lower { file, errors: Vec::new(), depth: 0 };
     let p = pairs.next().unwrap().into_inner().next().unwrap();
     let u = lw.unit_expr(p);
     if lw.errors.is_empty() {
@@ -247,7 +272,11 @@ fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diagnost
                     format!("{} or {}", rest.join(", "), last)
                 }
             };
-            let hint = if positives.contains(&Rule::ident) && found.starts_with('`') && is_keyword(&found[1..found.len() - 1]) {
+            let word = found.trim_matches('`');
+            let item_kw = ["model", "geometry", "mission", "atmosphere", "pipeline", "study", "use", "import"];
+            let hint = if item_kw.contains(&word) && e.line_col != pest::error::LineColLocation::Pos((1, 1)) {
+                Some(format!("a new `{word}` starts here: is a closing `}}` or `)` missing before it?"))
+            } else if positives.contains(&Rule::ident) && found.starts_with('`') && is_keyword(word) {
                 Some(format!("{found} is a keyword and cannot be used as a name"))
             } else if found == "end of file" {
                 Some("the file ends too early: is a closing `}` or `)` missing?".to_string())
@@ -262,7 +291,7 @@ fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diagnost
     if let Some(h) = hint {
         d = d.hint(h);
     }
-    if e.to_string().contains("call limit") {
+    if e.to_string().contains("call limit") || e.to_string().contains("stack limit") {
         d = Diagnostic::error("E0005", "the parser gave up on this input (too complex)").at(Span::new(file, start, end));
     }
     d
@@ -275,6 +304,8 @@ fn is_keyword(w: &str) -> bool {
 struct Lower {
     file: FileId,
     errors: Vec<Diagnostic>,
+    /// Current recursion depth of `expr_d`; past the limit lowering stops descending.
+    depth: usize,
 }
 
 type P<'a> = Pair<'a, Rule>;
@@ -597,7 +628,7 @@ impl Lower {
             self.errors.push(
                 Diagnostic::error("E0006", format!("expression nested more than {MAX_EXPR_DEPTH} levels deep"))
                     .at(e.span)
-                    .hint("split it with `let` definitions"),
+                    .hint("each operator of a chain like `a + b + c` counts as a level; split it with `let` definitions"),
             );
         }
     }
@@ -610,6 +641,26 @@ impl Lower {
     /// and later phases may recurse freely.
     fn expr_d(&mut self, p: P) -> (Expr, usize) {
         let span = self.span(&p);
+        // Chained `^` and nested `if` nest in the parse tree itself; stop before the stack
+        // does, with one diagnostic for the whole expression.
+        if self.depth > 4 * MAX_EXPR_DEPTH {
+            if !self.errors.iter().any(|d| d.code == "E0006") {
+                self.errors.push(
+                    Diagnostic::error("E0006", format!("expression nested more than {MAX_EXPR_DEPTH} levels deep"))
+                        .at(Span::new(self.file, span.start as usize, span.start as usize + 1))
+                        .label("too deep from here on")
+                        .hint("split it with `let` definitions"),
+                );
+            }
+            return (Expr { kind: ExprKind::Bool(false), span }, MAX_EXPR_DEPTH + 1);
+        }
+        self.depth += 1;
+        let out = self.expr_inner(p, span);
+        self.depth -= 1;
+        out
+    }
+
+    fn expr_inner(&mut self, p: P, span: Span) -> (Expr, usize) {
         match p.as_rule() {
             Rule::expr => {
                 let mut it = p.into_inner();
