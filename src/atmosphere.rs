@@ -11,7 +11,7 @@ pub const QUANTITIES: &[(&str, &[&str], [i32; 4])] = &[
     ("pressure", &["p"], [-1, 1, -2, 0]),
     ("density", &["rho", "ρ"], [-3, 1, 0, 0]),
     ("gravity", &["g"], [1, 0, -2, 0]),
-    ("viscosity", &["mu", "µ"], [-1, 1, -1, 0]),
+    ("viscosity", &["mu", "µ", "μ"], [-1, 1, -1, 0]),
     ("speed_of_sound", &["a"], [1, 0, -1, 0]),
 ];
 

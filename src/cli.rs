@@ -86,6 +86,44 @@ pub enum Command {
     /// List the unit symbols the language knows.
     #[command(after_help = "Example:\n  rdaa units")]
     Units,
+    /// Run a design-space sweep, streaming points.csv in point order, then ranking.csv.
+    #[command(after_help = "Examples:\n  rdaa sweep studies/thesis_sweep.rdaa --out sweep/ --limit 15500\n  rdaa sweep studies/thesis_sweep.rdaa --out sweep/ --resume\n  rdaa sweep studies/thesis_sweep.rdaa --out part3/ --shard 3/8\n\nCtrl-C stops after the current wave and leaves a valid partial points.csv; --resume finishes it.")]
+    Sweep {
+        file: PathBuf,
+        /// Folder for points.csv, ranking.csv and sweep.json.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Evaluate only the first N points (in index order).
+        #[arg(long, value_name = "N")]
+        limit: Option<u64>,
+        /// Compute the K-th of N equal contiguous slices of the points (K from 1).
+        #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+        shard: Option<(u64, u64)>,
+        /// Continue a previous, interrupted run in the same folder.
+        #[arg(long)]
+        resume: bool,
+        /// Replace an existing points.csv instead of refusing.
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
+        /// Which sweep, when the file defines several.
+        #[arg(long = "sweep", value_name = "NAME")]
+        which: Option<String>,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Join the folders of a sharded sweep into the single-machine result.
+    #[command(after_help = "Example:\n  rdaa merge --out sweep/ part1/ part2/ part3/ part4/")]
+    Merge {
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// The shard folders (any order).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Size of the ranking (default: 200).
+        #[arg(long)]
+        rank: Option<usize>,
+    },
     /// Compare a run of studies/thesis.rdaa with the thesis's published Tables 8.3-8.16.
     #[command(after_help = "Examples:\n  rdaa run studies/thesis.rdaa --out results/ -q && rdaa compare results/\n  rdaa compare results/ --json > comparison.json")]
     Compare {
@@ -140,6 +178,10 @@ fn dispatch(cli: &Cli) -> u8 {
         Command::Units => cmd_units(),
         Command::Disasm { file, study } => cmd_disasm(&cli.global, file, study.as_deref()),
         Command::Compare { dir, json } => cmd_compare(dir, *json),
+        Command::Sweep { file, out, limit, shard, resume, force, which, quiet } => {
+            cmd_sweep(&cli.global, file, out, *limit, *shard, *resume, *force, which.as_deref(), *quiet)
+        }
+        Command::Merge { out, shards, rank } => cmd_merge(out, shards, *rank),
     }
 }
 
@@ -379,5 +421,86 @@ fn cmd_compare(dir: &Path, json: bool) -> u8 {
         EXIT_OK
     } else {
         EXIT_STUDY
+    }
+}
+
+fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    let (k, n) = s.split_once('/').ok_or("write the shard as K/N, e.g. 3/8")?;
+    let k: u64 = k.trim().parse().map_err(|_| format!("`{k}` is not a shard number"))?;
+    let n: u64 = n.trim().parse().map_err(|_| format!("`{n}` is not a shard count"))?;
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("shard {k}/{n}: K must be between 1 and N"));
+    }
+    Ok((k, n))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn cmd_sweep(g: &Global, file: &Path, out: &Path, limit: Option<u64>, shard: Option<(u64, u64)>, resume: bool, force: bool, which: Option<&str>, quiet: bool) -> u8 {
+    let search = SearchPath::new(&g.models, Some(file));
+    let (world, mut diags) = loader::load(file, &search);
+    if world.root_file.is_none() {
+        print_diags(&world, &diags);
+        return EXIT_IO;
+    }
+    if diags.iter().any(|d| d.severity == diag::Severity::Error) {
+        print_diags(&world, &diags);
+        return EXIT_STUDY;
+    }
+    let (plan, more) = crate::sweep::plan(&world, which);
+    diags.extend(more);
+    print_diags(&world, &diags);
+    let Some(plan) = plan else { return EXIT_STUDY };
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = interrupted.clone();
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\ninterrupted: finishing the current wave (Ctrl-C again to stop at once)");
+    });
+    let progress = !quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let opts = crate::sweep::RunOptions { limit, shard, resume, force, progress, interrupted: interrupted.clone() };
+    let (a, b) = crate::sweep::run::range(plan.points, limit, shard);
+    if !quiet {
+        eprintln!("sweep {}: {} points in all; this run: points {a}..{b} ({} missions, {} s steps)", plan.name, plan.points, plan.missions.len(), plan.step);
+    }
+    match crate::sweep::run(&plan, out, &opts) {
+        Ok(sum) => {
+            if !quiet {
+                let rate = sum.evaluated as f64 / sum.seconds.max(1e-9);
+                eprintln!(
+                    "{} points evaluated in {:.2} s ({rate:.0} points/s){}",
+                    sum.evaluated,
+                    sum.seconds,
+                    if sum.resumed_from > sum.start { format!(", resumed at point {}", sum.resumed_from) } else { String::new() }
+                );
+                if sum.complete {
+                    eprintln!("{} feasible; wrote {}, {}", sum.feasible, out.join("points.csv").display(), out.join("ranking.csv").display());
+                }
+            }
+            if sum.complete {
+                EXIT_OK
+            } else {
+                eprintln!("stopped early: {} holds a valid partial result; continue with --resume", out.join("points.csv").display());
+                130
+            }
+        }
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            EXIT_IO
+        }
+    }
+}
+
+fn cmd_merge(out: &Path, shards: &[PathBuf], rank: Option<usize>) -> u8 {
+    match crate::sweep::merge(shards, out, rank) {
+        Ok((rows, feasible)) => {
+            println!("merged {} shards: {rows} points ({feasible} feasible) into {}", shards.len(), out.join("points.csv").display());
+            EXIT_OK
+        }
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            EXIT_IO
+        }
     }
 }

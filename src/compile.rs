@@ -334,11 +334,16 @@ impl Builder {
             ExprKind::Departure { expr, unit, reason } => {
                 let v = self.expr(expr, scope)?;
                 let u = self.unit(unit)?;
+                if v.ty == Ty::Bool {
+                    self.error(mismatch("E0308", "a condition cannot be departed to a quantity", expr.span, &v.ty, Some("departures relabel the dimension of a number")));
+                    return None;
+                }
                 if u.scale != 1.0 || u.offset != 0.0 {
+                    let why = if u.offset != 0.0 { "this unit has an offset".to_string() } else { format!("this unit has scale {}", u.scale) };
                     self.error(
                         Diagnostic::error("E0305", "a departure must name a coherent SI unit")
                             .at(unit.span)
-                            .label(format!("this unit has scale {}", u.scale))
+                            .label(why)
                             .hint("departures relabel a dimension without converting the value: use m, kg, s, N, W, J, 1, ..."),
                     );
                     return None;

@@ -133,6 +133,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
         .map(|(i, o)| (i, o.slot))
         .collect();
     let rates: Vec<(usize, usize)> = p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize))).collect();
+    let mut incr = vec![0.0; rates.len()];
     let nout = p.outputs.len();
     let mut mission_acc = vec![Acc::EMPTY; nout];
     let mut legs = Vec::with_capacity(m.legs.len());
@@ -157,9 +158,13 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
                 acc[i].push(v, h, red);
                 mission_acc[i].push(v, h, red);
             }
-            // Euler: every rate is read before any state changes.
-            for &(s, r) in &rates {
-                slots[s] += slots[r] * h;
+            // Euler: every rate is read before any state changes (a rate may be another
+            // state's slot).
+            for (k, &(_, r)) in rates.iter().enumerate() {
+                incr[k] = slots[r] * h;
+            }
+            for (k, &(s, _)) in rates.iter().enumerate() {
+                slots[s] += incr[k];
             }
         }
         total_steps += n;

@@ -182,6 +182,7 @@ pub struct World {
     pub atmospheres: Vec<Sourced<ast::Atmosphere>>,
     pub pipelines: Vec<Sourced<ast::Pipeline>>,
     pub studies: Vec<Sourced<ast::Study>>,
+    pub sweeps: Vec<Sourced<ast::Sweep>>,
     /// The file the user named.
     pub root_file: Option<FileId>,
 }
@@ -344,6 +345,13 @@ impl Loader<'_> {
                 self.dup_or_push(dup, &p.name, "pipeline");
                 if dup.is_none() {
                     self.world.pipelines.push(Sourced { item: p, file: fid });
+                }
+            }
+            ast::Item::Sweep(s) => {
+                let dup = self.world.sweeps.iter().find(|x| x.item.name.name == s.name.name).map(|p| p.item.name.span);
+                self.dup_or_push(dup, &s.name, "sweep");
+                if dup.is_none() {
+                    self.world.sweeps.push(Sourced { item: s, file: fid });
                 }
             }
             ast::Item::Study(s) => {

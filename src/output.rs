@@ -126,25 +126,26 @@ pub fn missions_table(study: &Study, results: &[CaseResult]) -> Table {
     t
 }
 
-/// Union of output names over all pipelines, in first-seen order.
-fn output_columns(study: &Study, t: &mut Table) -> Vec<String> {
-    let mut names: Vec<String> = Vec::new();
+/// Union of output names over all pipelines, in first-seen order, each shown in the unit of
+/// its first definition (the checker makes sure every pipeline's output of that name has the
+/// same dimension).
+fn output_columns(study: &Study, t: &mut Table) -> Vec<(String, f64, f64)> {
+    let mut cols: Vec<(String, f64, f64)> = Vec::new();
     for p in &study.programs {
         for o in &p.outputs {
-            if !names.contains(&o.name) {
-                names.push(o.name.clone());
+            if !cols.iter().any(|c| c.0 == o.name) {
+                cols.push((o.name.clone(), o.scale, o.offset));
                 t.columns.push((o.name.clone(), o.unit.clone()));
             }
         }
     }
-    names
+    cols
 }
 
-fn fill(p: &crate::study::Program, vals: &[f64], names: &[String]) -> Vec<Cell> {
-    names
-        .iter()
-        .map(|n| match p.outputs.iter().position(|o| &o.name == n) {
-            Some(i) => Cell::Num(display(vals[i], p.outputs[i].scale, p.outputs[i].offset)),
+fn fill(p: &crate::study::Program, vals: &[f64], cols: &[(String, f64, f64)]) -> Vec<Cell> {
+    cols.iter()
+        .map(|(n, scale, offset)| match p.outputs.iter().position(|o| &o.name == n) {
+            Some(i) => Cell::Num(display(vals[i], *scale, *offset)),
             None => Cell::Text(String::new()),
         })
         .collect()

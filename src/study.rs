@@ -521,6 +521,9 @@ pub struct StateSpec {
 #[derive(Clone, Debug)]
 pub struct OutputSpec {
     pub name: String,
+    pub span: Span,
+    /// SI dimension of the reduced value.
+    pub dim: Dim,
     pub reduction: Reduction,
     /// For `end`: the state index; otherwise the slot reduced each step.
     pub slot: u32,
@@ -722,6 +725,13 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
         if scope.locals.contains_key(&n.name) {
             b.error(Diagnostic::error("E0443", format!("`{}` is already a state of pipeline `{}`", n.name, pipe.name.name)).at(n.span));
         }
+        if n.kind == "stage" && matches!(n.name.as_str(), "leg" | "geometry" | "state") || scope.atmospheres.contains_key(&n.name) {
+            b.error(
+                Diagnostic::error("E0454", format!("a stage cannot be named `{}`", n.name))
+                    .at(n.span)
+                    .hint("`leg`, `geometry`, `state` and atmosphere names are taken: `leg.speed` must keep meaning the leg"),
+            );
+        }
     }
     let order = match plan::order(&nodes) {
         Ok(o) => o,
@@ -862,7 +872,7 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                     b.error(Diagnostic::error("E0451", format!("output `{}` is defined twice", name.name)).at(name.span));
                     continue;
                 }
-                outputs.push(OutputSpec { name: name.name.clone(), reduction: *reduction, slot, state, scale, offset, unit: label });
+                outputs.push(OutputSpec { name: name.name.clone(), span: name.span, dim, reduction: *reduction, slot, state, scale, offset, unit: label });
             }
             _ => {}
         }
@@ -1076,6 +1086,22 @@ pub fn check(world: &World, which: Option<&str>) -> (Option<Study>, Vec<Diagnost
                 for &mi in &mission_idx {
                     cases.push(Case { case: pipe.item.name.name.clone(), geometry: def.name.clone(), mission: mi, program: programs.len() - 1 });
                 }
+            }
+        }
+    }
+    // One column per output name: its dimension must agree across pipelines.
+    let mut seen: Vec<&OutputSpec> = Vec::new();
+    for p in &programs {
+        for o in &p.outputs {
+            match seen.iter().find(|x| x.name == o.name) {
+                Some(x) if x.dim != o.dim => diags.push(
+                    Diagnostic::error("E0453", format!("output `{}` is {} here but {} in another pipeline", o.name, o.dim, x.dim))
+                        .at(o.span)
+                        .note(x.span, "first defined here")
+                        .hint("outputs of the same name share one column; rename one of them"),
+                ),
+                Some(_) => {}
+                None => seen.push(o),
             }
         }
     }

@@ -248,7 +248,7 @@ pub fn lookup_unit(sym: &str) -> Option<Unit> {
     for (p, f) in PREFIXES {
         if let Some(rest) = sym.strip_prefix(p) {
             for d in UNITS {
-                if d.prefixable && d.symbols[0] == rest {
+                if d.prefixable && d.symbols.contains(&rest) {
                     return Some(def_unit(d, *f));
                 }
             }

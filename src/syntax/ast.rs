@@ -30,6 +30,7 @@ pub enum Item {
     Atmosphere(Atmosphere),
     Pipeline(Pipeline),
     Study(Study),
+    Sweep(Sweep),
 }
 
 #[derive(Clone, Debug)]
@@ -268,4 +269,52 @@ pub enum ExprKind {
 /// Joins a dotted path for messages.
 pub fn path_name(parts: &[Ident]) -> String {
     parts.iter().map(|p| p.name.as_str()).collect::<Vec<_>>().join(".")
+}
+
+/// A design-space sweep (`sweep name { ... }`).
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    pub name: Ident,
+    pub title: Option<Str>,
+    pub step: Option<Expr>,
+    pub pipeline: Option<Ident>,
+    pub geometry: Option<Ident>,
+    pub missions: Vec<Ident>,
+    pub vary: Vec<Vary>,
+    pub sample: Sample,
+    pub records: Vec<Record>,
+    pub cost: Option<(Expr, Option<UnitExpr>)>,
+    pub constraints: Vec<(Ident, Expr)>,
+    pub rank: Option<Expr>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Vary {
+    pub name: Ident,
+    pub levels: Levels,
+    /// Display unit; also the unit of plain numbers in a list.
+    pub unit: Option<UnitExpr>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum Levels {
+    List(Vec<Expr>),
+    /// `linspace(a, b, n)` or `range(a, b, step)`, as written (checked later).
+    Call(Expr),
+}
+
+#[derive(Clone, Debug)]
+pub enum Sample {
+    Grid,
+    Random { n: Expr, seed: Expr },
+    Latin { n: Expr, seed: Expr },
+}
+
+#[derive(Clone, Debug)]
+pub struct Record {
+    pub name: Ident,
+    pub value: Expr,
+    pub unit: Option<UnitExpr>,
 }

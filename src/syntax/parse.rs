@@ -410,8 +410,87 @@ impl Lower {
                 }
                 Item::Study(Study { name, title, step, runs, span })
             }
+            Rule::sweep_item => Item::Sweep(self.sweep(it, span)?),
             _ => return None,
         })
+    }
+
+    fn sweep<'a>(&mut self, mut it: impl Iterator<Item = P<'a>>, span: Span) -> Option<Sweep> {
+        let name = self.ident(it.next()?);
+        let mut sw = Sweep {
+            name,
+            title: None,
+            step: None,
+            pipeline: None,
+            geometry: None,
+            missions: Vec::new(),
+            vary: Vec::new(),
+            sample: Sample::Grid,
+            records: Vec::new(),
+            cost: None,
+            constraints: Vec::new(),
+            rank: None,
+            span,
+        };
+        for m in it {
+            let mspan = self.span(&m);
+            match m.as_rule() {
+                Rule::string => sw.title = Some(self.string(m)),
+                Rule::integrator_def => sw.step = m.into_inner().find(|x| x.as_rule() == Rule::expr).map(|e| self.expr(e)),
+                Rule::sweep_run => {
+                    let mut ids = m.into_inner().filter(|x| x.as_rule() == Rule::ident).map(|x| self.ident(x));
+                    sw.pipeline = ids.next();
+                    sw.geometry = ids.next();
+                    sw.missions = ids.collect();
+                }
+                Rule::vary_def => {
+                    let mut vi = m.into_inner().filter(|x| !is_kw(x.as_rule()));
+                    let name = self.ident(vi.next()?);
+                    let lv = vi.next()?.into_inner().next()?;
+                    let levels = if lv.as_rule() == Rule::list_levels {
+                        Levels::List(lv.into_inner().map(|e| self.expr(e)).collect())
+                    } else {
+                        Levels::Call(self.expr(lv))
+                    };
+                    let unit = vi.next().map(|u| self.unit_expr(u));
+                    sw.vary.push(Vary { name, levels, unit, span: mspan });
+                }
+                Rule::sample_def => {
+                    let inner = m.into_inner().filter(|x| !is_kw(x.as_rule())).next();
+                    sw.sample = match inner {
+                        Some(r) if r.as_rule() == Rule::sample_random => {
+                            let mut ri = r.into_inner();
+                            let latin = ri.next().map(|k| k.as_rule() == Rule::latin_kw).unwrap_or(false);
+                            let mut exprs = ri.filter(|x| x.as_rule() == Rule::expr).map(|e| self.expr(e));
+                            let (n, seed) = (exprs.next()?, exprs.next()?);
+                            if latin { Sample::Latin { n, seed } } else { Sample::Random { n, seed } }
+                        }
+                        _ => Sample::Grid,
+                    };
+                }
+                Rule::record_def => {
+                    let mut ri = m.into_inner().filter(|x| !is_kw(x.as_rule()));
+                    let name = self.ident(ri.next()?);
+                    let value = self.expr(ri.next()?);
+                    let unit = ri.next().map(|u| self.unit_expr(u));
+                    sw.records.push(Record { name, value, unit });
+                }
+                Rule::cost_def => {
+                    let mut ci = m.into_inner().filter(|x| !is_kw(x.as_rule()));
+                    let e = self.expr(ci.next()?);
+                    let unit = ci.next().map(|u| self.unit_expr(u));
+                    sw.cost = Some((e, unit));
+                }
+                Rule::constraint_def => {
+                    let mut ci = m.into_inner().filter(|x| !is_kw(x.as_rule()));
+                    let n = self.ident(ci.next()?);
+                    sw.constraints.push((n, self.expr(ci.next()?)));
+                }
+                Rule::rank_def => sw.rank = m.into_inner().find(|x| x.as_rule() == Rule::expr).map(|e| self.expr(e)),
+                _ => {}
+            }
+        }
+        Some(sw)
     }
 
     fn model_member(&mut self, p: P) -> ModelMember {
@@ -854,5 +933,7 @@ fn is_kw(r: Rule) -> bool {
             | start_kw | to_kw | for_kw | length_kw | atmosphere_kw | table_kw | pipeline_kw | state_kw
             | stage_kw | rate_kw | output_kw | study_kw | integrator_kw | euler_kw | step_kw | run_kw
             | on_kw | over_kw | with_kw | as_kw | because_kw | if_kw | then_kw | else_kw | hover_kw
+            | sweep_kw | vary_kw | sample_kw | grid_kw | seed_kw | record_kw | cost_kw
+            | constraint_kw | rank_kw
     )
 }

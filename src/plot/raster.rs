@@ -1,0 +1,66 @@
+//! SVG → PNG with resvg, using only the bundled DejaVu Sans (never the system's fonts), so
+//! the same SVG gives the same PNG bytes on every machine.
+
+use std::sync::{Arc, OnceLock};
+
+use resvg::{tiny_skia, usvg};
+
+/// DejaVu Sans 2.37 (see assets/fonts/README.md and LICENSE).
+pub(crate) static FONT_DATA: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// The font database: the bundled font and nothing else. Every generic family maps to it.
+fn fontdb() -> Arc<usvg::fontdb::Database> {
+    static DB: OnceLock<Arc<usvg::fontdb::Database>> = OnceLock::new();
+    DB.get_or_init(|| {
+        let mut db = usvg::fontdb::Database::new();
+        db.load_font_data(FONT_DATA.to_vec());
+        let family = super::svg::FONT_FAMILY;
+        db.set_serif_family(family);
+        db.set_sans_serif_family(family);
+        db.set_monospace_family(family);
+        db.set_cursive_family(family);
+        db.set_fantasy_family(family);
+        Arc::new(db)
+    })
+    .clone()
+}
+
+/// usvg options that resolve text against the bundled font only and never touch the disk.
+fn options() -> usvg::Options<'static> {
+    let mut opt = usvg::Options {
+        font_family: super::svg::FONT_FAMILY.to_string(),
+        fontdb: fontdb(),
+        ..usvg::Options::default()
+    };
+    // No <image> in our charts; refuse external/data images so parsing never reads files.
+    opt.image_href_resolver = usvg::ImageHrefResolver {
+        resolve_data: Box::new(|_, _, _| None),
+        resolve_string: Box::new(|_, _| None),
+    };
+    opt
+}
+
+/// Parses an SVG with the same options `svg_to_png` uses (tests use this to check validity).
+pub(crate) fn parse(svg: &str) -> Result<usvg::Tree, String> {
+    usvg::Tree::from_str(svg, &options()).map_err(|e| format!("invalid SVG: {e}"))
+}
+
+/// Rasterises `svg` at `scale` (1.0 = one pixel per SVG user unit) and returns PNG bytes.
+/// The image is `ceil(width × scale) × ceil(height × scale)` pixels.
+pub fn svg_to_png(svg: &str, scale: f32) -> Result<Vec<u8>, String> {
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(format!("scale must be a positive number, got {scale}"));
+    }
+    let tree = parse(svg)?;
+    let size = tree.size();
+    let w = (size.width() * scale).ceil();
+    let h = (size.height() * scale).ceil();
+    if !(w >= 1.0 && h >= 1.0 && w <= 32768.0 && h <= 32768.0) {
+        return Err(format!("image size {w}x{h} px is out of range"));
+    }
+    let mut pixmap = tiny_skia::Pixmap::new(w as u32, h as u32)
+        .ok_or_else(|| format!("cannot allocate a {w}x{h} px image"))?;
+    pixmap.fill(tiny_skia::Color::WHITE);
+    resvg::render(&tree, tiny_skia::Transform::from_scale(scale, scale), &mut pixmap.as_mut());
+    pixmap.encode_png().map_err(|e| format!("PNG encoding failed: {e}"))
+}

@@ -1,0 +1,148 @@
+//! "Nice" axis ticks (steps of 1, 2 or 5 times a power of ten) and compact number labels.
+
+/// The nice step (1, 2 or 5 × 10^k) giving at most about `target` intervals over `span`.
+pub fn nice_step(span: f64, target: usize) -> f64 {
+    let target = target.max(1) as f64;
+    if !(span.is_finite() && span > 0.0) {
+        return 1.0;
+    }
+    let raw = span / target;
+    let mag = 10f64.powf(raw.log10().floor());
+    let n = raw / mag;
+    // Smallest nice multiple not below the raw step (tolerance for n = 2.0000000001 etc.).
+    let m = if n <= 1.0 + 1e-9 {
+        1.0
+    } else if n <= 2.0 + 1e-9 {
+        2.0
+    } else if n <= 5.0 + 1e-9 {
+        5.0
+    } else {
+        10.0
+    };
+    m * mag
+}
+
+/// Tick positions: every multiple of a nice step inside `[lo, hi]` (ends included when they
+/// fall on a multiple), aiming for about `target` intervals.
+pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> (f64, Vec<f64>) {
+    let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+    let step = nice_step(hi - lo, target);
+    let eps = step * 1e-7;
+    let first = ((lo - eps) / step).ceil() as i64;
+    let last = ((hi + eps) / step).floor() as i64;
+    let mut v = Vec::new();
+    if last >= first && last - first <= 1000 {
+        for i in first..=last {
+            // i * step (not an accumulated sum): no drift, and exact zero at i = 0.
+            v.push(i as f64 * step);
+        }
+    }
+    (step, v)
+}
+
+/// Labels for ticks of a given step: plain decimals with just the digits the step needs
+/// (`0.25` → not produced; steps are 1/2/5 so `0.002` has 3 decimals), and scientific notation
+/// (`5e-4`, `1.2e-3`, `1.5e6`) only when plain decimals would need more than 3 decimals or the
+/// numbers reach a million.
+pub fn tick_labels(values: &[f64], step: f64) -> Vec<String> {
+    let e_step = step.abs().log10().floor() as i32;
+    let max_abs = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let scientific = e_step < -3 || max_abs >= 1e6;
+    values
+        .iter()
+        .map(|&v| {
+            let q = (v / step).round() * step;
+            if q == 0.0 || q.abs() < step * 1e-6 {
+                return "0".to_string();
+            }
+            if scientific {
+                let e = q.abs().log10().floor() as i32;
+                let d = (e - e_step).clamp(0, 6) as usize;
+                sci(q, e, d)
+            } else {
+                let d = (-e_step).max(0) as usize;
+                trim_zeros(format!("{q:.d$}"))
+            }
+        })
+        .collect()
+}
+
+/// `v` as mantissa e exponent with `d` mantissa decimals, trailing zeros trimmed.
+fn sci(v: f64, e: i32, d: usize) -> String {
+    let mut e = e;
+    let mut m = v / 10f64.powi(e);
+    // Rounding may carry the mantissa to 10 (9.99 → "10.0"): renormalise.
+    let rounded: f64 = format!("{m:.d$}").parse().unwrap_or(m);
+    if rounded.abs() >= 10.0 {
+        e += 1;
+        m = v / 10f64.powi(e);
+    }
+    let ms = trim_zeros(format!("{m:.d$}"));
+    format!("{ms}e{e}")
+}
+
+fn trim_zeros(s: String) -> String {
+    if s.contains('.') {
+        let t = s.trim_end_matches('0').trim_end_matches('.');
+        fix_neg_zero(t.to_string())
+    } else {
+        fix_neg_zero(s)
+    }
+}
+
+fn fix_neg_zero(s: String) -> String {
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        s[1..].to_string()
+    } else {
+        s
+    }
+}
+
+/// A short label for one arbitrary value (axis minima/maxima): about 4 significant digits,
+/// scientific below 1e-3 and from 1e5 on, integers between 1000 and 1e5.
+pub fn compact(v: f64) -> String {
+    if v.is_nan() {
+        return "NaN".to_string();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf".to_string() } else { "-inf".to_string() };
+    }
+    if v == 0.0 {
+        return "0".to_string();
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        let e = a.log10().floor() as i32;
+        return sci(v, e, 2);
+    }
+    if a >= 1000.0 {
+        return fix_neg_zero(format!("{v:.0}"));
+    }
+    let d = (3 - a.log10().floor() as i32).max(0) as usize;
+    trim_zeros(format!("{v:.d$}"))
+}
+
+/// `n` with thousands separators: 1400000 → "1,400,000".
+pub fn group_thousands(n: usize) -> String {
+    let s = n.to_string();
+    let mut out = String::with_capacity(s.len() + s.len() / 3);
+    for (i, ch) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(ch);
+    }
+    out
+}
+
+/// English ordinal: 1st, 2nd, 3rd, 4th, 11th, 12th, 13th, 21st...
+pub fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
+}

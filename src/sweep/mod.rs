@@ -1,0 +1,629 @@
+//! Design-space sweeps: geometry parameters varied over levels (full factorial, random or
+//! Latin hypercube samples), each point run over the sweep's missions, recorded, costed,
+//! constrained, streamed to `points.csv` in point order and ranked.
+//!
+//! Determinism: a point's values depend only on its index (random samples use a hash of
+//! the seed and the index; Latin strata come from a keyed bijection on the indices), and
+//! results are written in index order, so any thread count, `--shard` split or `--resume`
+//! produces the same bytes.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use crate::compile::{fits, show_ty, Builder, Operand, Scope, Ty, Val, Var};
+use crate::diag::Diagnostic;
+use crate::loader::World;
+use crate::study::{self, MissionData, Program};
+use crate::syntax::ast::{self, Expr, ExprKind, Levels, Sample};
+use crate::units::Dim;
+use crate::vm::Code;
+
+pub mod run;
+pub use run::{merge, rank_file, run, RunOptions, RunSummary};
+
+/// One varied parameter with its levels in SI.
+#[derive(Clone, Debug)]
+pub struct VarySpec {
+    pub name: String,
+    pub levels: Vec<f64>,
+    /// Continuous range for random / Latin sampling (linspace and range); lists are discrete.
+    pub continuous: bool,
+    pub scale: f64,
+    pub offset: f64,
+    pub unit: String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sampling {
+    Grid,
+    Random { n: u64, seed: u64 },
+    Latin { n: u64, seed: u64 },
+}
+
+/// A column of `points.csv` computed per point after the missions ran.
+#[derive(Clone, Debug)]
+pub struct Column {
+    pub name: String,
+    pub slot: u32,
+    pub scale: f64,
+    pub offset: f64,
+    pub unit: String,
+}
+
+/// Everything needed to evaluate any point of the sweep by index.
+pub struct SweepPlan {
+    pub name: String,
+    pub title: String,
+    pub step: f64,
+    pub program: Program,
+    pub missions: Vec<MissionData>,
+    pub vary: Vec<VarySpec>,
+    pub sampling: Sampling,
+    pub points: u64,
+    /// Post-mission code: geometry (per design) then records, cost, constraints (per "leg").
+    pub post_init: Vec<f64>,
+    pub post_design: Code,
+    pub post_results: Code,
+    /// Slots of the varied parameters in the post program.
+    pub post_inputs: Vec<u32>,
+    /// Slot of each (mission, pipeline output) in the post program.
+    pub post_mission_slots: Vec<Vec<u32>>,
+    pub records: Vec<Column>,
+    pub cost: Column,
+    pub constraints: Vec<(String, u32)>,
+    pub rank: usize,
+    /// A hash of everything that determines the results, to refuse resuming or merging
+    /// results of a different sweep.
+    pub fingerprint: u64,
+}
+
+fn fnv(bytes: &[u8], mut h: u64) -> u64 {
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100_0000_01b3);
+    }
+    h
+}
+
+/// splitmix64: a good 64-bit mix, used for per-point random numbers.
+pub fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+fn unit_f64(h: u64) -> f64 {
+    (h >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// A keyed bijection of `0..n` (a 4-round Feistel network with cycle walking), so Latin
+/// hypercube strata need no stored permutation: memory stays flat for any n.
+pub fn permute(i: u64, n: u64, key: u64) -> u64 {
+    if n <= 1 {
+        return 0;
+    }
+    let bits = 64 - (n - 1).leading_zeros();
+    let half = bits.div_ceil(2);
+    let mask = (1u64 << half) - 1;
+    let mut x = i;
+    loop {
+        let (mut l, mut r) = (x >> half, x & mask);
+        for round in 0..4u64 {
+            let f = mix(r ^ key.rotate_left(round as u32 * 16) ^ round) & mask;
+            let nl = r;
+            r = (l ^ f) & mask;
+            l = nl;
+        }
+        x = (l << half) | r;
+        if x < n {
+            return x;
+        }
+    }
+}
+
+impl SweepPlan {
+    /// The varied values (SI) of point `i`.
+    pub fn point(&self, i: u64) -> Vec<f64> {
+        let d = self.vary.len();
+        let mut out = vec![0.0; d];
+        match self.sampling {
+            Sampling::Grid => {
+                let mut rest = i;
+                for k in (0..d).rev() {
+                    let n = self.vary[k].levels.len() as u64;
+                    out[k] = self.vary[k].levels[(rest % n) as usize];
+                    rest /= n;
+                }
+            }
+            Sampling::Random { seed, .. } => {
+                for (k, v) in self.vary.iter().enumerate() {
+                    let u = unit_f64(mix(mix(seed ^ (k as u64) << 56) ^ i));
+                    out[k] = level_at(v, u);
+                }
+            }
+            Sampling::Latin { n, seed } => {
+                for (k, v) in self.vary.iter().enumerate() {
+                    let key = mix(seed.wrapping_add(k as u64));
+                    let stratum = permute(i, n, key);
+                    let u = unit_f64(mix(key ^ i.wrapping_mul(0x9E37_79B9)));
+                    out[k] = level_at(v, (stratum as f64 + u) / n as f64);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The value at fraction `u` in [0, 1) of a parameter's range (continuous) or list.
+fn level_at(v: &VarySpec, u: f64) -> f64 {
+    let (lo, hi) = (v.levels[0], v.levels[v.levels.len() - 1]);
+    if v.continuous {
+        lo + u * (hi - lo)
+    } else {
+        let i = ((u * v.levels.len() as f64) as usize).min(v.levels.len() - 1);
+        v.levels[i]
+    }
+}
+
+fn const_num(b: &mut Builder, e: &Expr, scope: &Scope) -> Option<(f64, Ty)> {
+    let v = b.expr(e, scope)?;
+    match v.const_value() {
+        Some(x) if x.is_finite() => Some((x, v.ty)),
+        Some(x) => {
+            b.error(Diagnostic::error("E0402", format!("a sweep level must be finite, this is {x}")).at(e.span));
+            None
+        }
+        None => {
+            b.error(Diagnostic::error("E0601", "sweep levels must be constants").at(e.span).label(format!("this is {}", v.var.name())));
+            None
+        }
+    }
+}
+
+/// Checks and plans the sweep named `which` (or the only one).
+pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagnostic>) {
+    let mut diags = Vec::new();
+    let sw = match (which, world.sweeps.len()) {
+        (_, 0) => {
+            diags.push(Diagnostic::error("E0602", "the file defines no sweep").hint("a sweep file has `sweep name { run <pipeline> on <geometry> over <missions>  vary <param> = linspace(...) ... }`"));
+            return (None, diags);
+        }
+        (None, 1) => &world.sweeps[0].item,
+        (None, _) => {
+            let names: Vec<&str> = world.sweeps.iter().map(|s| s.item.name.name.as_str()).collect();
+            diags.push(Diagnostic::error("E0603", "the file defines several sweeps; choose one with --sweep").hint(format!("sweeps: {}", names.join(", "))));
+            return (None, diags);
+        }
+        (Some(n), _) => match world.sweeps.iter().find(|s| s.item.name.name == n) {
+            Some(s) => &s.item,
+            None => {
+                diags.push(Diagnostic::error("E0604", format!("no sweep named `{n}`")));
+                return (None, diags);
+            }
+        },
+    };
+    // Everything else in the world is checked as for a study (models, missions, geometries).
+    let (_, more) = study::check(world, None);
+    diags.extend(more.into_iter().filter(|d| !matches!(d.code, "E0470" | "E0471")));
+    let mut b = Builder::default();
+    let need = |x: &Option<ast::Ident>, what: &str, diags: &mut Vec<Diagnostic>| -> Option<ast::Ident> {
+        if x.is_none() {
+            diags.push(Diagnostic::error("E0605", format!("sweep `{}` names no {what}", sw.name.name)).at(sw.name.span).hint("add `run <pipeline> on <geometry> over <mission>, ...`"));
+        }
+        x.clone()
+    };
+    let (Some(pipe_id), Some(geo_id)) = (need(&sw.pipeline, "pipeline", &mut diags), need(&sw.geometry, "geometry", &mut diags)) else {
+        return (None, diags);
+    };
+    let step = match &sw.step {
+        Some(e) => const_num(&mut b, e, &Scope::default()).and_then(|(v, ty)| {
+            if fits(&ty, &Dim::base(2)) && v > 0.0 {
+                Some(v)
+            } else {
+                b.error(Diagnostic::error("E0473", "the integrator step must be a positive time").at(e.span));
+                None
+            }
+        }),
+        None => {
+            b.error(Diagnostic::error("E0472", format!("sweep `{}` has no integrator", sw.name.name)).at(sw.name.span).hint("add `integrator euler step 1 s`"));
+            None
+        }
+    };
+    let Some(pipe) = world.pipeline(&pipe_id.name) else {
+        diags.push(Diagnostic::error("E0475", format!("unknown pipeline `{}`", pipe_id.name)).at(pipe_id.span));
+        return (None, diags);
+    };
+    let Some(geo) = study::resolve_geometry(world, &geo_id, &[], &mut diags) else { return (None, diags) };
+    let mut missions = Vec::new();
+    for m in &sw.missions {
+        match world.mission(&m.name) {
+            Some(md) => {
+                let mut tmp = Vec::new();
+                if let Some(x) = study::mission(&md.item, &mut tmp) {
+                    missions.push(x);
+                }
+            }
+            None => diags.push(Diagnostic::error("E0476", format!("unknown mission `{}`", m.name)).at(m.span).hint("import the mission file")),
+        }
+    }
+    if sw.missions.is_empty() {
+        diags.push(Diagnostic::error("E0606", "a sweep needs at least one mission").at(sw.name.span));
+    }
+
+    // Levels, checked against the parameter's own dimension.
+    let atms = Arc::new(study::atmospheres(world, &mut diags));
+    let mut probe = Builder::new(atms.as_ref().clone());
+    let mut gscope = Scope::default();
+    for (i, a) in world.atmospheres.iter().enumerate() {
+        gscope.atmospheres.insert(a.item.name.name.clone(), i);
+    }
+    let defaults = study::compile_geometry(&mut probe, &geo, &gscope, &[]);
+    let mut vary = Vec::new();
+    for v in &sw.vary {
+        let Some(def) = defaults.get(&v.name.name) else {
+            let names: Vec<String> = geo.params.iter().map(|p| p.name.name.clone()).collect();
+            let mut d = Diagnostic::error("E0607", format!("geometry `{}` has no parameter `{}` to vary", geo.name, v.name.name)).at(v.name.span);
+            if let Some(c) = crate::compile::closest(&v.name.name, names.iter()) {
+                d = d.hint(format!("did you mean `{c}`?"));
+            }
+            diags.push(d);
+            continue;
+        };
+        let dim = match def.ty {
+            Ty::Num(d) => d,
+            _ => Dim::NONE,
+        };
+        let disp = match &v.unit {
+            Some(u) => match b.unit(u) {
+                Some(un) if un.dim == dim => Some((un, world.sources.text(u.span).trim().to_string())),
+                Some(un) => {
+                    b.error(Diagnostic::error("E0608", format!("`{}` is {dim}, it cannot be shown in {}", v.name.name, un.dim)).at(u.span));
+                    None
+                }
+                None => None,
+            },
+            None => None,
+        };
+        let mut levels = Vec::new();
+        let mut ok = true;
+        let check_dim = |b: &mut Builder, x: (f64, Ty), e: &Expr| -> Option<f64> {
+            if fits(&x.1, &dim) {
+                Some(x.0)
+            } else if x.1 == Ty::Num(Dim::NONE) && disp.is_some() {
+                let (un, _) = disp.as_ref().unwrap();
+                Some(x.0 * un.scale + un.offset)
+            } else {
+                b.error(
+                    Diagnostic::error("E0609", format!("`{}` is {dim}, this level is {}", v.name.name, show_ty(&x.1)))
+                        .at(e.span)
+                        .hint(format!("give the level a unit, or the vary a display unit: `vary {} = [...] [unit]`", v.name.name)),
+                );
+                None
+            }
+        };
+        let continuous = match &v.levels {
+            Levels::List(items) => {
+                for e in items {
+                    match const_num(&mut b, e, &Scope::default()).and_then(|x| check_dim(&mut b, x, e)) {
+                        Some(x) => levels.push(x),
+                        None => ok = false,
+                    }
+                }
+                false
+            }
+            Levels::Call(e) => {
+                let ExprKind::Call { callee, args } = &e.kind else {
+                    b.error(Diagnostic::error("E0610", "levels are `[a, b, ...]`, `linspace(a, b, n)` or `range(a, b, step)`").at(e.span));
+                    continue;
+                };
+                let f = ast::path_name(callee);
+                if !matches!(f.as_str(), "linspace" | "range") || args.len() != 3 {
+                    b.error(Diagnostic::error("E0610", "levels are `[a, b, ...]`, `linspace(a, b, n)` or `range(a, b, step)`").at(e.span));
+                    continue;
+                }
+                let a = const_num(&mut b, &args[0], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[0]));
+                let z = const_num(&mut b, &args[1], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[1]));
+                let (Some(a), Some(z)) = (a, z) else { continue };
+                if f == "linspace" {
+                    let Some((n, ty)) = const_num(&mut b, &args[2], &Scope::default()) else { continue };
+                    if !fits(&ty, &Dim::NONE) || n < 1.0 || n.fract() != 0.0 || n > 1e9 {
+                        b.error(Diagnostic::error("E0611", "linspace needs a whole number of points (1 to 10^9)").at(args[2].span));
+                        continue;
+                    }
+                    let n = n as u64;
+                    for k in 0..n {
+                        levels.push(if n == 1 { a } else if k == n - 1 { z } else { a + (z - a) * k as f64 / (n - 1) as f64 });
+                    }
+                } else {
+                    let Some(st) = const_num(&mut b, &args[2], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[2])) else { continue };
+                    if st <= 0.0 || z < a || (z - a) / st > 1e9 {
+                        b.error(Diagnostic::error("E0612", "range(a, b, step) needs a <= b and a positive step giving at most 10^9 levels").at(e.span));
+                        continue;
+                    }
+                    let n = ((z - a) / st * (1.0 + 1e-12)).floor() as u64;
+                    for k in 0..=n {
+                        levels.push(a + st * k as f64);
+                    }
+                }
+                true
+            }
+        };
+        if !ok || levels.is_empty() {
+            continue;
+        }
+        if vary.iter().any(|x: &VarySpec| x.name == v.name.name) {
+            b.error(Diagnostic::error("E0613", format!("`{}` is varied twice", v.name.name)).at(v.name.span));
+            continue;
+        }
+        let (scale, offset, unit) = match disp {
+            Some((un, t)) => (un.scale, un.offset, t),
+            None => (1.0, 0.0, si_unit(&dim)),
+        };
+        vary.push(VarySpec { name: v.name.name.clone(), levels, continuous, scale, offset, unit });
+    }
+    let sampling = match &sw.sample {
+        Sample::Grid => Sampling::Grid,
+        Sample::Random { n, seed } | Sample::Latin { n, seed } => {
+            let nv = const_num(&mut b, n, &Scope::default());
+            let sv = const_num(&mut b, seed, &Scope::default());
+            match (nv, sv) {
+                (Some((n, _)), Some((s, _))) if n >= 1.0 && n.fract() == 0.0 && s >= 0.0 && s.fract() == 0.0 => {
+                    if matches!(sw.sample, Sample::Random { .. }) {
+                        Sampling::Random { n: n as u64, seed: s as u64 }
+                    } else {
+                        Sampling::Latin { n: n as u64, seed: s as u64 }
+                    }
+                }
+                _ => {
+                    b.error(Diagnostic::error("E0614", "a sample needs a whole number of points and a whole-number seed").at(n.span.to(seed.span)));
+                    Sampling::Grid
+                }
+            }
+        }
+    };
+    diags.append(&mut b.diags);
+    if diags.iter().any(|d| d.severity == crate::diag::Severity::Error) {
+        return (None, diags);
+    }
+    let names: Vec<String> = vary.iter().map(|v| v.name.clone()).collect();
+    let compiled = study::compile_pipeline(world, &pipe.item, &geo, &atms, &names);
+    diags.extend(compiled.diags);
+    let Some(program) = compiled.program else { return (None, diags) };
+
+    // The post program: geometry from the varied values, then records, cost, constraints.
+    let mut post = Builder::new(atms.as_ref().clone());
+    let params = study::compile_geometry(&mut post, &geo, &gscope, &names);
+    let post_inputs: Vec<u32> = names
+        .iter()
+        .map(|n| match params[n].op {
+            Operand::Slot(s) => s,
+            Operand::Const(_) => unreachable!("varied parameters are input slots"),
+        })
+        .collect();
+    let mut scope = Scope { what: "geometry parameter or mission", ..gscope.clone() };
+    scope.locals = params;
+    let mut post_mission_slots = Vec::new();
+    for m in &missions {
+        let mut g = HashMap::new();
+        let mut slots = Vec::new();
+        for o in &program.outputs {
+            let s = post.input_slot(&format!("{}.{}", m.name, o.name), Var::Leg);
+            slots.push(s);
+            let dim = o.dim;
+            g.insert(o.name.clone(), Val { ty: Ty::Num(dim), var: Var::Leg, op: Operand::Slot(s) });
+        }
+        post_mission_slots.push(slots);
+        scope.groups.insert(m.name.clone(), g);
+    }
+    let column = |post: &mut Builder, name: &str, e: &Expr, unit: &Option<ast::UnitExpr>| -> Option<Column> {
+        let v = post.expr(e, &scope)?;
+        let Some(dim) = (match v.ty {
+            Ty::Num(d) => Some(d),
+            Ty::Zero => Some(Dim::NONE),
+            Ty::Bool => None,
+        }) else {
+            post.error(Diagnostic::error("E0615", format!("`{name}` must be a number")).at(e.span));
+            return None;
+        };
+        let (scale, offset, label) = match unit {
+            Some(u) => {
+                let un = post.unit(u)?;
+                if un.dim != dim {
+                    post.error(Diagnostic::error("E0450", format!("`{name}` is {dim}, it cannot be shown in {}", un.dim)).at(u.span));
+                    return None;
+                }
+                (un.scale, un.offset, world.sources.text(u.span).trim().to_string())
+            }
+            None => (1.0, 0.0, si_unit(&dim)),
+        };
+        let slot = post.slot(v);
+        Some(Column { name: name.to_string(), slot, scale, offset, unit: label })
+    };
+    let mut records = Vec::new();
+    for r in &sw.records {
+        if let Some(c) = column(&mut post, &r.name.name, &r.value, &r.unit) {
+            records.push(c);
+        }
+    }
+    let cost = match &sw.cost {
+        Some((e, u)) => column(&mut post, "cost", e, u),
+        None => {
+            post.error(Diagnostic::error("E0616", format!("sweep `{}` has no cost", sw.name.name)).at(sw.name.span).hint("add e.g. `cost full_sim.fuel_kg [kg]`"));
+            None
+        }
+    };
+    let mut constraints = Vec::new();
+    for (n, e) in &sw.constraints {
+        if let Some(v) = post.expr(e, &scope) {
+            if v.ty != Ty::Bool {
+                post.error(Diagnostic::error("E0617", format!("constraint `{}` must be a condition", n.name)).at(e.span).label(format!("this is {}", show_ty(&v.ty))).hint("write a comparison, e.g. `tip_mach <= 0.78`"));
+                continue;
+            }
+            let s = post.slot(v);
+            constraints.push((n.name.clone(), s));
+        }
+    }
+    let rank = match &sw.rank {
+        Some(e) => match const_num(&mut post, e, &Scope::default()) {
+            Some((n, _)) if n >= 1.0 && n.fract() == 0.0 => n as usize,
+            _ => {
+                post.error(Diagnostic::error("E0618", "rank needs a whole number of points").at(e.span));
+                100
+            }
+        },
+        None => 100,
+    };
+    diags.append(&mut post.diags);
+    let Some(cost) = cost else { return (None, diags) };
+    if diags.iter().any(|d| d.severity == crate::diag::Severity::Error) {
+        return (None, diags);
+    }
+    let points = match sampling {
+        Sampling::Grid => vary.iter().try_fold(1u64, |acc, v| acc.checked_mul(v.levels.len() as u64)).unwrap_or(u64::MAX),
+        Sampling::Random { n, .. } | Sampling::Latin { n, .. } => n,
+    };
+    let [pd, pr, pstep] = std::mem::take(&mut post.code);
+    debug_assert!(pstep.is_empty());
+    let mut fp = fnv(world.sources.get(world.root_file.unwrap()).text.as_bytes(), 0xcbf2_9ce4_8422_2325);
+    for m in world.models.values() {
+        fp = fnv(world.sources.get(m.file).text.as_bytes(), fp);
+    }
+    fp = fnv(sw.name.name.as_bytes(), fp);
+    let plan = SweepPlan {
+        name: sw.name.name.clone(),
+        title: sw.title.as_ref().map(|t| t.value.clone()).unwrap_or_default(),
+        step: step.unwrap_or(1.0),
+        program,
+        missions,
+        vary,
+        sampling,
+        points,
+        post_init: post.init.clone(),
+        post_design: Code::new(pd),
+        post_results: Code::new(pr),
+        post_inputs,
+        post_mission_slots,
+        records,
+        cost,
+        constraints,
+        rank,
+        fingerprint: fp,
+    };
+    (Some(plan), diags)
+}
+
+fn si_unit(d: &Dim) -> String {
+    if d.is_none() {
+        return "1".into();
+    }
+    let s = d.to_string();
+    match s.split_once(" (") {
+        Some((named, _)) => named.to_string(),
+        None => s,
+    }
+}
+
+/// One evaluated point: the values of every `points.csv` column after `point`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointRow {
+    pub index: u64,
+    pub values: Vec<f64>,
+    pub cost: f64,
+    pub violated: Vec<usize>,
+}
+
+/// Scratch space for evaluating points, reused across a chunk.
+pub struct Evaluator<'a> {
+    plan: &'a SweepPlan,
+    slots: Vec<f64>,
+    post: Vec<f64>,
+}
+
+impl<'a> Evaluator<'a> {
+    pub fn new(plan: &'a SweepPlan) -> Self {
+        Evaluator { plan, slots: Vec::new(), post: Vec::new() }
+    }
+
+    pub fn eval(&mut self, index: u64) -> PointRow {
+        let p = self.plan;
+        let values = p.point(index);
+        self.post.clear();
+        self.post.extend_from_slice(&p.post_init);
+        for (s, v) in p.post_inputs.iter().zip(&values) {
+            self.post[*s as usize] = *v;
+        }
+        p.post_design.run(&mut self.post, &p.program.atmospheres);
+        for (mi, m) in p.missions.iter().enumerate() {
+            self.slots.clear();
+            self.slots.extend_from_slice(&p.program.init);
+            for ((_, s), v) in p.program.design_inputs.iter().zip(&values) {
+                self.slots[*s as usize] = *v;
+            }
+            let r = crate::exec::run_design(&p.program, m, p.step, &mut self.slots);
+            for ((o, s), v) in p.program.outputs.iter().zip(&p.post_mission_slots[mi]).zip(&r.mission) {
+                // Mission outputs enter the post program in SI.
+                let _ = o;
+                self.post[*s as usize] = *v;
+            }
+        }
+        p.post_results.run(&mut self.post, &p.program.atmospheres);
+        let mut row = Vec::with_capacity(values.len() + p.records.len());
+        for (v, spec) in values.iter().zip(&p.vary) {
+            row.push(show(*v, spec.scale, spec.offset));
+        }
+        for c in &p.records {
+            row.push(show(self.post[c.slot as usize], c.scale, c.offset));
+        }
+        let cost = show(self.post[p.cost.slot as usize], p.cost.scale, p.cost.offset);
+        let violated = p.constraints.iter().enumerate().filter(|(_, (_, s))| self.post[*s as usize] == 0.0).map(|(i, _)| i).collect();
+        PointRow { index, values: row, cost, violated }
+    }
+}
+
+fn show(v: f64, scale: f64, offset: f64) -> f64 {
+    if scale == 1.0 && offset == 0.0 {
+        v
+    } else {
+        (v - offset) / scale
+    }
+}
+
+/// The header of `points.csv`.
+pub fn header(p: &SweepPlan) -> String {
+    let mut cols = vec!["point".to_string()];
+    cols.extend(p.vary.iter().map(|v| v.name.clone()));
+    cols.extend(p.records.iter().map(|c| c.name.clone()));
+    cols.push("cost".into());
+    cols.push("feasible".into());
+    cols.push("violated".into());
+    cols.join(",") + "\n"
+}
+
+/// Units of the `points.csv` columns, in order (for `sweep.json` and plots).
+pub fn units(p: &SweepPlan) -> Vec<String> {
+    let mut u = vec![String::new()];
+    u.extend(p.vary.iter().map(|v| v.unit.clone()));
+    u.extend(p.records.iter().map(|c| c.unit.clone()));
+    u.push(p.cost.unit.clone());
+    u.push(String::new());
+    u.push(String::new());
+    u
+}
+
+/// One CSV line of a point.
+pub fn line(p: &SweepPlan, r: &PointRow, out: &mut String) {
+    use std::fmt::Write as _;
+    let _ = write!(out, "{}", r.index);
+    for v in &r.values {
+        out.push(',');
+        out.push_str(&crate::output::fmt_f64(*v));
+    }
+    out.push(',');
+    out.push_str(&crate::output::fmt_f64(r.cost));
+    out.push_str(if r.violated.is_empty() { ",1," } else { ",0," });
+    let names: Vec<&str> = r.violated.iter().map(|i| p.constraints[*i].0.as_str()).collect();
+    out.push_str(&names.join(";"));
+    out.push('\n');
+}
+
