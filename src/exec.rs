@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use crate::study::{MissionData, Program, Study};
 use crate::syntax::ast::Reduction;
+use crate::vm::{Lane, LANES};
 
 /// Per-output reduction state.
 #[derive(Clone, Copy, Debug)]
@@ -206,6 +207,87 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
         })
         .collect();
     CaseResult { legs, mission, steps: total_steps }
+}
+
+/// Mission-level outputs of one program over one mission for `LANES` design points at once
+/// (sweeps). `slots` holds the program's slots per lane, design inputs already set.
+/// Each lane's results are bit-identical to [`run_design`] for that lane.
+pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lane]) -> Vec<Lane> {
+    let atm = p.atmospheres.as_slice();
+    p.design_code.run_lanes(slots, atm);
+    for s in &p.states {
+        slots[s.slot as usize] = slots[s.init as usize];
+    }
+    let is_state = |slot: u32| p.states.iter().any(|s| s.slot == slot);
+    let nout = p.outputs.len();
+    let rates: Vec<(usize, usize)> = p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize))).collect();
+    let mut incr = vec![[0.0; LANES]; rates.len()];
+    let mut acc = vec![[Acc::EMPTY; LANES]; nout];
+    let every: Vec<(usize, u32, Reduction)> = p
+        .outputs
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.state.is_none() && (!matches!(o.reduction, Reduction::Last | Reduction::First) || is_state(o.slot)))
+        .map(|(i, o)| (i, o.slot, o.reduction))
+        .collect();
+    let mut first: Vec<Lane> = vec![[f64::NAN; LANES]; nout];
+    let mut last: Vec<Lane> = vec![[f64::NAN; LANES]; nout];
+    let mut started = false;
+    for leg in &m.legs {
+        for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
+            slots[*slot as usize] = [v; LANES];
+        }
+        p.leg_code.run_lanes(slots, atm);
+        let (n, last_dt) = steps_of(leg.duration, dt);
+        for k in 0..n {
+            let h = if k + 1 == n { last_dt } else { dt };
+            p.step_code.run_lanes(slots, atm);
+            if !started {
+                for (i, o) in p.outputs.iter().enumerate() {
+                    first[i] = slots[o.slot as usize];
+                }
+                started = true;
+            }
+            for &(i, s, red) in &every {
+                let v = slots[s as usize];
+                for l in 0..LANES {
+                    acc[i][l].push(v[l], h, red);
+                }
+            }
+            for (k, &(_, r)) in rates.iter().enumerate() {
+                let v = slots[r];
+                for l in 0..LANES {
+                    incr[k][l] = v[l] * h;
+                }
+            }
+            for (k, &(s, _)) in rates.iter().enumerate() {
+                for l in 0..LANES {
+                    slots[s][l] += incr[k][l];
+                }
+            }
+        }
+        if n > 0 {
+            for (i, o) in p.outputs.iter().enumerate() {
+                last[i] = slots[o.slot as usize];
+            }
+        }
+    }
+    p.outputs
+        .iter()
+        .enumerate()
+        .map(|(i, o)| match (o.state, o.reduction) {
+            (Some(si), _) => slots[p.states[si].slot as usize],
+            (None, Reduction::First) if !is_state(o.slot) => first[i],
+            (None, Reduction::Last) if !is_state(o.slot) => last[i],
+            _ => {
+                let mut r = [0.0; LANES];
+                for l in 0..LANES {
+                    r[l] = acc[i][l].value(o.reduction);
+                }
+                r
+            }
+        })
+        .collect()
 }
 
 /// Runs every case of the study, in parallel, results in case order.

@@ -141,6 +141,74 @@ impl Code {
     }
 }
 
+/// Points evaluated together by [`Code::run_lanes`]: a slot holds one value per lane, so
+/// every op is dispatched once for `LANES` design points and its loop vectorises.
+pub const LANES: usize = 8;
+pub type Lane = [f64; LANES];
+
+impl Code {
+    /// Runs the code over lanes of slots: each lane computes exactly what [`Code::run`]
+    /// computes for it (same ops, same order), so results are bit-identical.
+    #[inline]
+    pub fn run_lanes(&self, slots: &mut [Lane], atmospheres: &[Atmosphere]) {
+        assert!(slots.len() >= self.needs, "slot vector too short for this code");
+        let s = slots.as_mut_ptr();
+        // SAFETY: as in `run`: every index is below `self.needs <= slots.len()`.
+        let get = |i: u32| unsafe { *s.add(i as usize) };
+        let set = |i: u32, v: Lane| unsafe { *s.add(i as usize) = v };
+        macro_rules! lanes {
+            ($d:expr, $x:ident, $body:expr) => {{
+                let mut r = [0.0; LANES];
+                for l in 0..LANES {
+                    let $x = l;
+                    r[l] = $body;
+                }
+                set($d, r);
+            }};
+        }
+        for op in &self.ops {
+            match *op {
+                Op::Add(d, a, b) => {
+                    let (x, y) = (get(a), get(b));
+                    lanes!(d, l, x[l] + y[l])
+                }
+                Op::Sub(d, a, b) => {
+                    let (x, y) = (get(a), get(b));
+                    lanes!(d, l, x[l] - y[l])
+                }
+                Op::Mul(d, a, b) => {
+                    let (x, y) = (get(a), get(b));
+                    lanes!(d, l, x[l] * y[l])
+                }
+                Op::Div(d, a, b) => {
+                    let (x, y) = (get(a), get(b));
+                    lanes!(d, l, x[l] / y[l])
+                }
+                Op::Un(Un::Sqrt, d, a) => {
+                    let x = get(a);
+                    lanes!(d, l, x[l].sqrt())
+                }
+                Op::Un(f, d, a) => {
+                    let x = get(a);
+                    lanes!(d, l, un(f, x[l]))
+                }
+                Op::Bin(f, d, a, b) => {
+                    let (x, y) = (get(a), get(b));
+                    lanes!(d, l, bin(f, x[l], y[l]))
+                }
+                Op::Select(d, c, t, e) => {
+                    let (c, t, e) = (get(c), get(t), get(e));
+                    lanes!(d, l, if c[l] != 0.0 { t[l] } else { e[l] })
+                }
+                Op::Atmo(d, atm, q, h) => {
+                    let x = get(h);
+                    lanes!(d, l, atmospheres[atm as usize].eval(q as usize, x[l]))
+                }
+            }
+        }
+    }
+}
+
 #[inline(always)]
 pub fn un(f: Un, x: f64) -> f64 {
     match f {

@@ -409,12 +409,27 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
             "font-size=\"{TICK_SIZE}\" fill=\"{INK}\" stroke=\"#ffffff\" stroke-width=\"3\" \
              stroke-linejoin=\"round\" paint-order=\"stroke\" text-anchor=\"middle\""
         ));
+        // Boxes (x0, y0, x1, y1) of the labels placed so far: a label that would overlap one
+        // moves up a line (then below its point) instead, deterministically.
+        let mut placed: Vec<(f64, f64, f64, f64)> = Vec::new();
+        let row = TICK_SIZE + 3.0;
         for a in visible {
             let tw = text_width(&a.text, TICK_SIZE);
             let lo = left + tw / 2.0 + 3.0;
             let hi = plot_right - tw / 2.0 - 3.0;
             let x = if lo <= hi { px(a.x).clamp(lo, hi) } else { left + plot_w / 2.0 };
-            let y = (py(a.y) - 6.0).max(top + TICK_SIZE + 3.0);
+            let ymin = top + TICK_SIZE + 3.0;
+            let ymax = bottom - 4.0;
+            let above = py(a.y) - 6.0;
+            let below = py(a.y) + 6.0 + TICK_SIZE * 0.8;
+            let candidates = (0..4).map(|m| above - m as f64 * row).chain((0..3).map(|m| below + m as f64 * row));
+            let boxed = |y: f64| (x - tw / 2.0 - 2.0, y - TICK_SIZE * 0.8 - 1.0, x + tw / 2.0 + 2.0, y + TICK_SIZE * 0.25 + 1.0);
+            let free = |b: (f64, f64, f64, f64)| placed.iter().all(|p| b.2 <= p.0 || b.0 >= p.2 || b.3 <= p.1 || b.1 >= p.3);
+            let y = candidates
+                .filter(|&y| y >= ymin && y <= ymax)
+                .find(|&y| free(boxed(y)))
+                .unwrap_or_else(|| above.clamp(ymin, ymax.max(ymin)));
+            placed.push(boxed(y));
             svg.text(x, y, &a.text, "");
         }
         svg.close_group();

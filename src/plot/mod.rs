@@ -290,7 +290,10 @@ mod examples {
         let dir = std::path::Path::new("/tmp/rdaa-plots");
         std::fs::create_dir_all(dir).unwrap();
         std::fs::write(dir.join(format!("{name}.svg")), svg).unwrap();
-        std::fs::write(dir.join(format!("{name}.png")), svg_to_png(svg, 2.0).unwrap()).unwrap();
+        let t = std::time::Instant::now();
+        let png = svg_to_png(svg, 2.0).unwrap();
+        eprintln!("{name}: SVG {} bytes, PNG {} bytes in {:.2?}", svg.len(), png.len(), t.elapsed());
+        std::fs::write(dir.join(format!("{name}.png")), png).unwrap();
     }
 
     #[test]
@@ -360,7 +363,7 @@ mod examples {
         let annotations = legs
             .iter()
             .filter(|(n, _, _)| *n != "Take-off")
-            .map(|(n, a, b)| Annotation { x: (a.0 + b.0) / 2.0, y: a.1.max(b.1), text: n.to_string() })
+            .map(|(n, a, b)| Annotation { x: (a.0 + b.0) / 2.0, y: (a.1 + b.1) / 2.0, text: n.to_string() })
             .collect();
         let c3 = LineChart {
             title: "Mission Profile".into(),
@@ -423,8 +426,9 @@ mod examples {
             highlight_label: "200 lowest Full-Sim fuel".into(),
             base_label: "all 20,000 designs".into(),
         };
+        let t = std::time::Instant::now();
         let svg = parallel_coordinates_svg(&pc, 1400, 700);
-        eprintln!("parallel SVG: {} bytes", svg.len());
+        eprintln!("parallel SVG written in {:.2?}", t.elapsed());
         write("4_parallel", &svg);
 
         // (5) Subsampled: 1,400,000 records (only 2 columns' worth of variety, cheap to make).

@@ -175,10 +175,15 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
             out.push(run);
         }
     };
-    let base_alpha = (4.0 / (base.len().max(1) as f64).sqrt()).clamp(0.05, 0.6);
+    // Base opacity from the expected overlap: `n` lines of width `w` spread over `plot_h`
+    // pixels stack about n·w/plot_h deep, and the opacity is chosen so that a column of
+    // average density comes out about 40% inked. Dense bundles stay darker than sparse
+    // regions instead of everything saturating into one block of colour.
     let base_width = if base.len() > 2000 { 0.6 } else { 0.9 };
-    let high_alpha = 0.85;
-    let high_width = if high.len() > 1000 { 1.0 } else { 1.4 };
+    let overlap = base.len().max(1) as f64 * base_width / plot_h;
+    let base_alpha = (0.45 / overlap).clamp(0.012, 0.6);
+    let high_alpha = if high.len() > 100 { 0.7 } else { 0.9 };
+    let high_width = if high.len() > 1000 { 0.8 } else { 1.1 };
     let mut runs = Vec::new();
     if !base.is_empty() {
         svg.open_group(&format!(

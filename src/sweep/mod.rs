@@ -16,7 +16,7 @@ use crate::loader::World;
 use crate::study::{self, MissionData, Program};
 use crate::syntax::ast::{self, Expr, ExprKind, Levels, Sample};
 use crate::units::Dim;
-use crate::vm::Code;
+use crate::vm::{Code, Lane, LANES};
 
 pub mod run;
 pub use run::{merge, rank_file, run, RunOptions, RunSummary};
@@ -538,32 +538,51 @@ pub struct Evaluator<'a> {
     plan: &'a SweepPlan,
     slots: Vec<f64>,
     post: Vec<f64>,
+    lanes: Vec<Lane>,
 }
 
 impl<'a> Evaluator<'a> {
     pub fn new(plan: &'a SweepPlan) -> Self {
-        Evaluator { plan, slots: Vec::new(), post: Vec::new() }
+        Evaluator { plan, slots: Vec::new(), post: Vec::new(), lanes: Vec::new() }
     }
 
-    pub fn eval(&mut self, index: u64) -> PointRow {
+    /// Evaluates points `first .. first + count` (count <= LANES) together, one lane each.
+    /// Each row is bit-identical to [`Evaluator::eval`] of the same index.
+    pub fn eval_batch(&mut self, first: u64, count: usize) -> Vec<PointRow> {
         let p = self.plan;
-        let values = p.point(index);
+        let n = count.clamp(1, LANES);
+        // Spare lanes repeat the last point, so they compute ordinary numbers.
+        let values: Vec<Vec<f64>> = (0..LANES).map(|l| p.point(first + l.min(n - 1) as u64)).collect();
+        let mut mission_out: Vec<Vec<Lane>> = Vec::with_capacity(p.missions.len());
+        for m in &p.missions {
+            self.lanes.clear();
+            self.lanes.extend(p.program.init.iter().map(|v| [*v; LANES]));
+            for (k, (_, s)) in p.program.design_inputs.iter().enumerate() {
+                for (l, vals) in values.iter().enumerate() {
+                    self.lanes[*s as usize][l] = vals[k];
+                }
+            }
+            mission_out.push(crate::exec::run_mission_lanes(&p.program, m, p.step, &mut self.lanes));
+        }
+        (0..n)
+            .map(|l| {
+                let outs: Vec<Vec<f64>> = mission_out.iter().map(|mo| mo.iter().map(|lane| lane[l]).collect()).collect();
+                self.post_row(first + l as u64, &values[l], &outs)
+            })
+            .collect()
+    }
+
+    /// Records, cost and constraints of one point from its mission outputs (SI).
+    fn post_row(&mut self, index: u64, values: &[f64], mission_outputs: &[Vec<f64>]) -> PointRow {
+        let p = self.plan;
         self.post.clear();
         self.post.extend_from_slice(&p.post_init);
-        for (s, v) in p.post_inputs.iter().zip(&values) {
+        for (s, v) in p.post_inputs.iter().zip(values) {
             self.post[*s as usize] = *v;
         }
         p.post_design.run(&mut self.post, &p.program.atmospheres);
-        for (mi, m) in p.missions.iter().enumerate() {
-            self.slots.clear();
-            self.slots.extend_from_slice(&p.program.init);
-            for ((_, s), v) in p.program.design_inputs.iter().zip(&values) {
-                self.slots[*s as usize] = *v;
-            }
-            let r = crate::exec::run_design(&p.program, m, p.step, &mut self.slots);
-            for ((o, s), v) in p.program.outputs.iter().zip(&p.post_mission_slots[mi]).zip(&r.mission) {
-                // Mission outputs enter the post program in SI.
-                let _ = o;
+        for (mi, outs) in mission_outputs.iter().enumerate() {
+            for (s, v) in p.post_mission_slots[mi].iter().zip(outs) {
                 self.post[*s as usize] = *v;
             }
         }
@@ -578,6 +597,22 @@ impl<'a> Evaluator<'a> {
         let cost = show(self.post[p.cost.slot as usize], p.cost.scale, p.cost.offset);
         let violated = p.constraints.iter().enumerate().filter(|(_, (_, s))| self.post[*s as usize] == 0.0).map(|(i, _)| i).collect();
         PointRow { index, values: row, cost, violated }
+    }
+
+    /// Evaluates one point, one mission after another (the reference for `eval_batch`).
+    pub fn eval(&mut self, index: u64) -> PointRow {
+        let p = self.plan;
+        let values = p.point(index);
+        let mut outs = Vec::with_capacity(p.missions.len());
+        for m in &p.missions {
+            self.slots.clear();
+            self.slots.extend_from_slice(&p.program.init);
+            for ((_, s), v) in p.program.design_inputs.iter().zip(&values) {
+                self.slots[*s as usize] = *v;
+            }
+            outs.push(crate::exec::run_design(&p.program, m, p.step, &mut self.slots).mission);
+        }
+        self.post_row(index, &values, &outs)
     }
 }
 

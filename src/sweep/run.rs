@@ -198,9 +198,13 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
             .map(|&(a, b)| {
                 let mut ev = Evaluator::new(plan);
                 let mut s = String::with_capacity(((b - a) * 200) as usize);
-                for i in a..b {
-                    let r = ev.eval(i);
-                    line(plan, &r, &mut s);
+                let mut i = a;
+                while i < b {
+                    let n = ((b - i) as usize).min(crate::vm::LANES);
+                    for r in ev.eval_batch(i, n) {
+                        line(plan, &r, &mut s);
+                    }
+                    i += n as u64;
                 }
                 s
             })
