@@ -450,3 +450,26 @@ mod examples {
         write("5_parallel_subsampled", &parallel_coordinates_svg(&pc, 900, 450));
     }
 }
+
+#[cfg(test)]
+mod timing_probe {
+    #[test]
+    #[ignore]
+    fn probe() {
+        for f in ["/tmp/p_miter.svg", "/tmp/p_noaa.svg"] {
+        eprintln!("{f}");
+        let svg = std::fs::read_to_string(f).unwrap();
+        let t = std::time::Instant::now();
+        let tree = super::raster::parse(&svg).unwrap();
+        eprintln!("parse {:.2?}", t.elapsed());
+        let t = std::time::Instant::now();
+        let mut pm = resvg::tiny_skia::Pixmap::new(1400, 700).unwrap();
+        resvg::render(&tree, resvg::tiny_skia::Transform::identity(), &mut pm.as_mut());
+        eprintln!("render x1 {:.2?}", t.elapsed());
+        let t = std::time::Instant::now();
+        let png = pm.encode_png().unwrap();
+        eprintln!("encode {:.2?} {}", t.elapsed(), png.len());
+        std::fs::write(format!("{f}.png"), png).unwrap();
+        }
+    }
+}

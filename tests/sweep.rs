@@ -1,0 +1,235 @@
+//! Sweeps at their boundary: determinism across threads, shards and resume; sampling
+//! invariants; the lane-batched evaluation against the scalar reference.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rdaa(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rdaa")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("rdaa runs")
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+const SMALL: &str = "tests/fixtures/sweeps/small.rdaa";
+
+fn sweep(name: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["sweep", SMALL, "--sweep", name, "-q", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    rdaa(&args)
+}
+
+fn read(p: PathBuf) -> Vec<u8> {
+    std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn plan(file: &str, which: &str) -> rdaa::sweep::SweepPlan {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let search = rdaa::loader::SearchPath::new(&[], Some(&path));
+    let (world, diags) = rdaa::loader::load(&path, &search);
+    assert!(diags.is_empty(), "{}", rdaa::diag::render(&world.sources, &diags));
+    let (p, diags) = rdaa::sweep::plan(&world, Some(which));
+    assert!(p.is_some(), "{}", rdaa::diag::render(&world.sources, &diags));
+    p.unwrap()
+}
+
+#[test]
+fn threads_do_not_change_the_bytes() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for (d, n) in [(&a, "1"), (&b, "2")] {
+        let o = sweep("grid", d.path(), &["--threads", n]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    assert_eq!(read(a.path().join("points.csv")), read(b.path().join("points.csv")));
+    assert_eq!(read(a.path().join("ranking.csv")), read(b.path().join("ranking.csv")));
+}
+
+#[test]
+fn points_csv_contract() {
+    let d = tempfile::tempdir().unwrap();
+    let o = sweep("grid", d.path(), &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let points = String::from_utf8(read(d.path().join("points.csv"))).unwrap();
+    let mut lines = points.lines();
+    assert_eq!(lines.next().unwrap(), "point,mass,radius,kappa,area,E_short,E_hop,cost,feasible,violated");
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4 * 4 * 3, "full factorial of 4 x 4 x 3 levels");
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], i.to_string(), "rows are in point order");
+    }
+    // The first varied parameter is the outermost loop; the last is the innermost.
+    assert_eq!((rows[0][1], rows[0][3]), ("1.0", "1.0"));
+    assert_eq!(rows[1][3], "1.1");
+    assert_eq!(rows[12][1], "2.0");
+    // Radius 0.2 m and 0.3 m violate the disk-area constraint and are kept, flagged.
+    let infeasible: Vec<&Vec<&str>> = rows.iter().filter(|r| r[8] == "0").collect();
+    assert_eq!(infeasible.len(), 24);
+    assert!(infeasible.iter().all(|r| r[9] == "small_disk" && (r[2] == "0.2" || r[2] == "0.3")));
+    // The cost is the sum of the two mission energies (summed in J, shown in Wh).
+    for r in &rows {
+        let (a, b, c): (f64, f64, f64) = (r[5].parse().unwrap(), r[6].parse().unwrap(), r[7].parse().unwrap());
+        assert!((c - (a + b)).abs() <= 1e-12 * c, "{c} vs {a} + {b}");
+    }
+    // The ranking holds the 5 cheapest feasible points, cheapest first.
+    let ranking = String::from_utf8(read(d.path().join("ranking.csv"))).unwrap();
+    let ranked: Vec<Vec<&str>> = ranking.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(ranked.len(), 5);
+    let mut feasible: Vec<(f64, usize)> = rows.iter().filter(|r| r[8] == "1").map(|r| (r[7].parse().unwrap(), r[0].parse().unwrap())).collect();
+    feasible.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    for (k, r) in ranked.iter().enumerate() {
+        assert_eq!(r[0], (k + 1).to_string());
+        assert_eq!(r[1], feasible[k].1.to_string());
+    }
+}
+
+#[test]
+fn shards_merge_into_the_single_run_bytes() {
+    let whole = tempfile::tempdir().unwrap();
+    assert!(sweep("grid", whole.path(), &[]).status.success());
+    let parts: Vec<tempfile::TempDir> = (0..3).map(|_| tempfile::tempdir().unwrap()).collect();
+    for (k, d) in parts.iter().enumerate() {
+        let o = sweep("grid", d.path(), &["--shard", &format!("{}/3", k + 1)]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let merged = tempfile::tempdir().unwrap();
+    let mut args = vec!["merge", "--out", merged.path().to_str().unwrap(), "--rank", "5"];
+    // Any order of the shard folders.
+    let order = [2usize, 0, 1];
+    let paths: Vec<String> = order.iter().map(|i| parts[*i].path().to_str().unwrap().to_string()).collect();
+    args.extend(paths.iter().map(|s| s.as_str()));
+    let o = rdaa(&args);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(read(merged.path().join("points.csv")), read(whole.path().join("points.csv")));
+    assert_eq!(read(merged.path().join("ranking.csv")), read(whole.path().join("ranking.csv")));
+    // A missing shard is refused.
+    let o = rdaa(&["merge", "--out", merged.path().to_str().unwrap(), &paths[0], &paths[1]]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+#[test]
+fn resume_completes_a_killed_run_without_losing_points() {
+    let whole = tempfile::tempdir().unwrap();
+    assert!(sweep("grid", whole.path(), &[]).status.success());
+    let full = read(whole.path().join("points.csv"));
+    // A run killed mid-write: a prefix of the rows with a torn last line, not complete.
+    let d = tempfile::tempdir().unwrap();
+    let o = sweep("grid", d.path(), &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let cut = full.len() * 2 / 5;
+    std::fs::write(d.path().join("points.csv"), &full[..cut]).unwrap();
+    let manifest = std::fs::read_to_string(d.path().join("sweep.json")).unwrap().replace("\"complete\": true", "\"complete\": false");
+    std::fs::write(d.path().join("sweep.json"), manifest).unwrap();
+    std::fs::remove_file(d.path().join("ranking.csv")).unwrap();
+    // Without --resume the partial result is protected.
+    let o = sweep("grid", d.path(), &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert_eq!(read(d.path().join("points.csv")), full[..cut].to_vec());
+    let o = sweep("grid", d.path(), &["--resume"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(read(d.path().join("points.csv")), full);
+    assert_eq!(read(d.path().join("ranking.csv")), read(whole.path().join("ranking.csv")));
+    // Resuming another sweep's results is refused.
+    let o = sweep("latin", d.path(), &["--resume"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+#[test]
+fn limit_evaluates_the_first_points() {
+    let whole = tempfile::tempdir().unwrap();
+    assert!(sweep("grid", whole.path(), &[]).status.success());
+    let d = tempfile::tempdir().unwrap();
+    assert!(sweep("grid", d.path(), &["--limit", "7"]).status.success());
+    let full = String::from_utf8(read(whole.path().join("points.csv"))).unwrap();
+    let part = String::from_utf8(read(d.path().join("points.csv"))).unwrap();
+    let want: Vec<&str> = full.lines().take(8).collect();
+    assert_eq!(part.lines().collect::<Vec<_>>(), want);
+}
+
+#[test]
+fn latin_hypercube_uses_every_stratum_once() {
+    let p = plan(SMALL, "latin");
+    let n = 50;
+    for (k, v) in p.vary.iter().enumerate() {
+        let mut counts = vec![0usize; v.levels.len()];
+        let mut strata = vec![false; n];
+        for i in 0..n as u64 {
+            let x = p.point(i)[k];
+            if v.continuous {
+                let (lo, hi) = (v.levels[0], v.levels[v.levels.len() - 1]);
+                let s = (((x - lo) / (hi - lo)) * n as f64).floor() as usize;
+                assert!(!strata[s.min(n - 1)], "stratum {s} of {} used twice", v.name);
+                strata[s.min(n - 1)] = true;
+            } else {
+                counts[v.levels.iter().position(|l| *l == x).unwrap()] += 1;
+            }
+        }
+        if !v.continuous {
+            // 50 strata over 4 levels: each level 12 or 13 times.
+            assert!(counts.iter().all(|c| (12..=13).contains(c)), "{counts:?}");
+        }
+    }
+    for key in [1u64, 99, 12345] {
+        for n in [1u64, 2, 7, 50, 1000] {
+            let mut seen = vec![false; n as usize];
+            for i in 0..n {
+                let j = rdaa::sweep::permute(i, n, key) as usize;
+                assert!(!seen[j]);
+                seen[j] = true;
+            }
+        }
+    }
+}
+
+#[test]
+fn random_samples_are_reproducible_and_in_range() {
+    let p = plan(SMALL, "random");
+    let a: Vec<Vec<f64>> = (0..30).map(|i| p.point(i)).collect();
+    let b: Vec<Vec<f64>> = (0..30).map(|i| p.point(i)).collect();
+    assert_eq!(a, b);
+    for v in &a {
+        assert!((1.0..=4.0).contains(&v[0]) && (0.1..=0.3).contains(&v[1]));
+    }
+    assert!(a.iter().any(|v| v[0] != a[0][0]), "points differ");
+}
+
+#[test]
+fn lanes_compute_the_scalar_bits() {
+    let p = plan("studies/thesis_sweep.rdaa", "thesis_sweep");
+    let mut ev = rdaa::sweep::Evaluator::new(&p);
+    // A batch spanning radius, mass, Kv and volts changes, and a partial batch.
+    for first in [0u64, 3, 995, 40_000 * 7 + 5] {
+        let batch = ev.eval_batch(first, 8);
+        for r in &batch {
+            let s = ev.eval(r.index);
+            assert_eq!(r.values.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), s.values.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), "point {}", r.index);
+            assert_eq!(r.cost.to_bits(), s.cost.to_bits());
+        }
+    }
+    let partial = ev.eval_batch(17, 3);
+    assert_eq!(partial.len(), 3);
+    assert_eq!(partial[2].index, 19);
+}
+
+/// A real kill (SIGKILL, no chance to clean up) part-way through, then `--resume`: the
+/// result is the same bytes as an uninterrupted run, whenever the kill landed.
+#[test]
+fn a_killed_sweep_resumes_to_the_same_bytes() {
+    let file = "studies/thesis_sweep.rdaa";
+    let whole = tempfile::tempdir().unwrap();
+    let o = rdaa(&["sweep", file, "-q", "--limit", "1500", "--out", whole.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let d = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rdaa"))
+        .args(["sweep", file, "-q", "--limit", "1500", "--out", d.path().to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let _ = child.kill();
+    let _ = child.wait();
+    let o = rdaa(&["sweep", file, "-q", "--limit", "1500", "--resume", "--out", d.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(read(d.path().join("points.csv")), read(whole.path().join("points.csv")));
+    assert_eq!(read(d.path().join("ranking.csv")), read(whole.path().join("ranking.csv")));
+}
