@@ -13,7 +13,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use rdaa::study::{MissionData, Program, Study};
-use rdaa::vm::{cosd, sind};
+
+mod common;
 
 fn load() -> Study {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/thesis.rdaa");
@@ -27,53 +28,10 @@ fn load() -> Study {
 
 /// The printed Model Three pipeline on the single rotor, by hand: (fuel total, final mass).
 fn hand_written(m: &MissionData, mass0: f64) -> (f64, f64) {
-    const G: f64 = 9.806771;
-    const RHO: f64 = 1.2163894;
-    const E: f64 = 46e6;
-    // Hover power and induced velocity do not depend on the vehicle (as printed).
-    let r = 0.3;
-    let a = 339.377285450868;
-    let omega = 0.6 * 0.9 * a / r;
-    let area = std::f64::consts::PI * (r * r);
-    let omega_vi = omega / r;
-    let c_t = 383.172714 * area / (RHO * area * (omega_vi * omega_vi));
-    let v_i = (c_t / 2.0).sqrt() * omega_vi * r;
-    let f = 2.0 * (v_i * v_i) * RHO * area;
-    let p_i = f * (f / (2.0 * RHO * area)).sqrt();
-    let (l, d) = (230.0 * 1e-3, 76.0 * 1e-3); // `230 mm`, `76 mm` in SI
-    let cd = 1.10 + 0.02 * ((l / d) + (d / l));
-    let p_0 = (1.0 / 8.0) * (RHO * 4.0 * omega.powf(3.0) * 0.08 * cd * 0.3f64.powf(4.0));
-    let p_hover = p_i + p_0;
-    let mut mass = mass0;
-    let mut fuel = 0.0;
-    for leg in &m.legs {
-        let t = leg.duration;
-        let v = leg.speed;
-        let raw = (180.0 / std::f64::consts::PI) * (leg.dz / leg.dx).atan();
-        let fp = if raw.is_nan() { 0.0 } else { raw };
-        let (s, c) = (sind(-10.0 - fp), cosd(-10.0 - fp));
-        let vz_t = leg.vrate.abs() / t;
-        let e_hover = p_hover * t;
-        let wake = (v_i + v) * (v_i + v);
-        let dv_num = 0.3 * 2.0 * RHO * (v_i * v_i);
-        for _ in 0..leg.duration as u64 {
-            let e_dy = mass * G * vz_t * t;
-            let num1 = 4.0 * (dv_num / mass) * (RHO / 2.0) * wake * (0.23 * 0.11);
-            let num2 = 0.0 * 0.0 * (RHO / 2.0) * (v * v);
-            let drag = (num1 + num2) / c;
-            let ds = drag * s;
-            let w = mass * G + drag * c;
-            let p_climb = (ds * ds + w * w).sqrt() * v;
-            let ein = (1.0 / 0.75) * (e_dy + e_hover + p_climb * t);
-            let mut mdot = ein / (t * E);
-            if mdot <= 0.0 {
-                mdot = 0.0;
-            }
-            fuel += mdot * 1.0;
-            mass += -mdot * 1.0;
-        }
-    }
-    (fuel, mass)
+    // The printed hover functions hard-code the rotor: radius 0.3 m, blade speed 0.54 a.
+    let omega = 0.6 * 0.9 * 339.377285450868 / 0.3;
+    let (p_hover, v_i) = common::hover(0.3, omega, 0.08, 4.0, common::brick_cd());
+    common::model_three_mission(m, mass0, p_hover, v_i)
 }
 
 fn best_of<F: FnMut() -> f64>(rounds: usize, mut f: F) -> f64 {

@@ -19,7 +19,8 @@ use std::time::Instant;
 
 use rdaa::study::MissionData;
 use rdaa::sweep::{Evaluator, RunOptions, SweepPlan};
-use rdaa::vm::{cosd, sind};
+
+mod common;
 
 fn plan(file: &str, which: &str) -> SweepPlan {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
@@ -33,58 +34,11 @@ fn plan(file: &str, which: &str) -> SweepPlan {
 /// The generalized thesis Model Three for one design point, by hand: fuel of each mission.
 /// `x` = [radius m, mass kg, Kv (SI, rad/s/V), volts].
 fn hand_point(missions: &[MissionData], x: &[f64]) -> Vec<f64> {
-    const G: f64 = 9.806771;
-    const RHO: f64 = 1.2163894;
-    const E: f64 = 46e6;
     let (r, mass_i, kv, volts) = (x[0], x[1], x[2], x[3]);
-    let (chord, blades) = (0.135, 4.0);
-    let (l, d) = (230.0 * 1e-3, 76.0 * 1e-3);
-    let cd0 = 1.10 + 0.02 * ((l / d) + (d / l));
     let omega = kv * volts * 0.625;
-    let area = std::f64::consts::PI * (r * r);
-    let omega_vi = omega / r;
-    let c_t = 383.172714 * area / (RHO * area * (omega_vi * omega_vi));
-    let v_i = (c_t / 2.0).sqrt() * omega_vi * r;
-    let f = 2.0 * (v_i * v_i) * RHO * area;
-    let p_i = f * (f / (2.0 * RHO * area)).sqrt();
-    let p_0 = (1.0 / 8.0) * (RHO * blades * omega.powf(3.0) * chord * cd0 * r.powf(4.0));
-    let p_hover = p_i + p_0;
+    let (p_hover, v_i) = common::hover(r, omega, 0.135, 4.0, common::brick_cd());
     let mass0 = mass_i + 737.22 / 1000.0 * 5.0;
-    missions
-        .iter()
-        .map(|m| {
-            let mut mass = mass0;
-            let mut fuel = 0.0;
-            for leg in &m.legs {
-                let t = leg.duration;
-                let v = leg.speed;
-                let raw = (180.0 / std::f64::consts::PI) * (leg.dz / leg.dx).atan();
-                let fp = if raw.is_nan() { 0.0 } else { raw };
-                let (s, c) = (sind(-10.0 - fp), cosd(-10.0 - fp));
-                let vz_t = leg.vrate.abs() / t;
-                let e_hover = p_hover * t;
-                let wake = (v_i + v) * (v_i + v);
-                let dv_num = 0.3 * 2.0 * RHO * (v_i * v_i);
-                for _ in 0..leg.duration as u64 {
-                    let e_dy = mass * G * vz_t * t;
-                    let num1 = 4.0 * (dv_num / mass) * (RHO / 2.0) * wake * (0.23 * 0.11);
-                    let num2 = 0.0 * 0.0 * (RHO / 2.0) * (v * v);
-                    let drag = (num1 + num2) / c;
-                    let ds = drag * s;
-                    let w = mass * G + drag * c;
-                    let p_climb = (ds * ds + w * w).sqrt() * v;
-                    let ein = (1.0 / 0.75) * (e_dy + e_hover + p_climb * t);
-                    let mut mdot = ein / (t * E);
-                    if mdot <= 0.0 {
-                        mdot = 0.0;
-                    }
-                    fuel += mdot * 1.0;
-                    mass += -mdot * 1.0;
-                }
-            }
-            fuel
-        })
-        .collect()
+    missions.iter().map(|m| common::model_three_mission(m, mass0, p_hover, v_i).0).collect()
 }
 
 fn peak_rss_mib() -> f64 {
