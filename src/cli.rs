@@ -124,6 +124,12 @@ pub enum Command {
         #[arg(long)]
         rank: Option<usize>,
     },
+    /// Draw figures as SVG and PNG: the thesis's hover analysis, mission profiles, sweep plots.
+    #[command(after_help = "Examples:\n  rdaa plot hover --out plots/\n  rdaa plot missions studies/thesis.rdaa --out plots/\n  rdaa plot sweep sweep/ --out plots/ --top 200 --top 2000")]
+    Plot {
+        #[command(subcommand)]
+        what: PlotWhat,
+    },
     /// Compare a run of studies/thesis.rdaa with the thesis's published Tables 8.3-8.16.
     #[command(after_help = "Examples:\n  rdaa run studies/thesis.rdaa --out results/ -q && rdaa compare results/\n  rdaa compare results/ --json > comparison.json")]
     Compare {
@@ -139,6 +145,31 @@ pub enum Command {
         file: PathBuf,
         #[arg(long)]
         study: Option<String>,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+pub enum PlotWhat {
+    /// Power loading vs disk loading, C_P vs C_T, figure of merit vs C_T (thesis hover analysis).
+    Hover {
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Altitude vs distance of every mission a file defines or imports, legs labelled.
+    Missions {
+        file: PathBuf,
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Normalised parallel coordinates of a sweep result (thesis Figures 9.1-9.3).
+    Sweep {
+        /// Folder with points.csv (and sweep.json) from `rdaa sweep`.
+        results: PathBuf,
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Highlight the N lowest-cost feasible designs (repeatable; default 200 and 2000).
+        #[arg(long, value_name = "N")]
+        top: Vec<usize>,
     },
 }
 
@@ -182,6 +213,7 @@ fn dispatch(cli: &Cli) -> u8 {
             cmd_sweep(&cli.global, file, out, *limit, *shard, *resume, *force, which.as_deref(), *quiet)
         }
         Command::Merge { out, shards, rank } => cmd_merge(out, shards, *rank),
+        Command::Plot { what } => cmd_plot(&cli.global, what),
     }
 }
 
@@ -496,6 +528,50 @@ fn cmd_merge(out: &Path, shards: &[PathBuf], rank: Option<usize>) -> u8 {
     match crate::sweep::merge(shards, out, rank) {
         Ok((rows, feasible)) => {
             println!("merged {} shards: {rows} points ({feasible} feasible) into {}", shards.len(), out.join("points.csv").display());
+            EXIT_OK
+        }
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            EXIT_IO
+        }
+    }
+}
+
+fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
+    let res = match what {
+        PlotWhat::Hover { out } => {
+            let search = SearchPath::new(&g.models, None);
+            crate::figures::hover_analysis(out, &search)
+        }
+        PlotWhat::Missions { file, out } => {
+            let search = SearchPath::new(&g.models, Some(file));
+            let (world, diags) = loader::load(file, &search);
+            if world.root_file.is_none() || diags.iter().any(|d| d.severity == diag::Severity::Error) {
+                print_diags(&world, &diags);
+                return if world.root_file.is_none() { EXIT_IO } else { EXIT_STUDY };
+            }
+            let mut ds = Vec::new();
+            let missions: Vec<_> = world.missions.iter().filter_map(|m| study::mission(&m.item, &mut ds)).collect();
+            if !ds.is_empty() {
+                print_diags(&world, &ds);
+                return EXIT_STUDY;
+            }
+            if missions.is_empty() {
+                eprintln!("error: {} defines or imports no mission", file.display());
+                return EXIT_STUDY;
+            }
+            crate::figures::mission_profiles(out, &missions)
+        }
+        PlotWhat::Sweep { results, out, top } => {
+            let tops: Vec<usize> = if top.is_empty() { vec![0, 200, 2000] } else { std::iter::once(0).chain(top.iter().copied()).collect() };
+            crate::figures::sweep_plots(results, out, &tops)
+        }
+    };
+    match res {
+        Ok(paths) => {
+            for p in paths {
+                println!("wrote {}", p.display());
+            }
             EXIT_OK
         }
         Err(msg) => {

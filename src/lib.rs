@@ -6,6 +6,7 @@ pub mod cli;
 pub mod compile;
 pub mod diag;
 pub mod exec;
+pub mod figures;
 pub mod loader;
 pub mod output;
 pub mod plan;
