@@ -68,7 +68,11 @@ fn fit_label(label: &str, size: f64, max_w: f64) -> String {
 
 /// The base records drawn (not highlighted; every `k`-th record above [`MAX_BASE_LINES`]).
 fn base_subsample(lines: usize, is_high: &[bool]) -> (usize, Vec<usize>) {
-    let k = if lines > MAX_BASE_LINES { lines.div_ceil(MAX_BASE_LINES) } else { 1 };
+    let k = if lines > MAX_BASE_LINES {
+        lines.div_ceil(MAX_BASE_LINES)
+    } else {
+        1
+    };
     let base = (0..lines).step_by(k).filter(|&i| !is_high[i]).collect();
     (k, base)
 }
@@ -97,15 +101,23 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
     let mut base_text = p.base_label.clone();
     if k > 1 {
         let note = format!("every {} of {} shown", ordinal(k), group_thousands(lines));
-        base_text = if base_text.is_empty() { note } else { format!("{base_text} ({note})") };
+        base_text = if base_text.is_empty() {
+            note
+        } else {
+            format!("{base_text} ({note})")
+        };
     }
-    let legend: Vec<(&str, String)> = [(BASE_COLOR, base_text), (HIGHLIGHT_COLOR, p.highlight_label.clone())]
-        .into_iter()
-        .filter(|(_, t)| !t.is_empty())
-        .collect();
+    let legend: Vec<(&str, String)> = [
+        (BASE_COLOR, base_text),
+        (HIGHLIGHT_COLOR, p.highlight_label.clone()),
+    ]
+    .into_iter()
+    .filter(|(_, t)| !t.is_empty())
+    .collect();
 
     // Per-axis normalisation and labels.
-    let ranges: Vec<Option<(f64, f64)>> = p.axes.iter().map(|a| min_max(&a.values, lines)).collect();
+    let ranges: Vec<Option<(f64, f64)>> =
+        p.axes.iter().map(|a| min_max(&a.values, lines)).collect();
     let norm = |j: usize, v: f64| -> Option<f64> {
         if !v.is_finite() {
             return None;
@@ -115,15 +127,29 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
     };
 
     // Layout. Top: title, legend row, the max labels. Bottom: min labels, rotated axis labels.
-    let title_h = if p.title.is_empty() { 0.0 } else { TITLE_SIZE + 10.0 };
-    let legend_h = if legend.is_empty() { 0.0 } else { LEGEND_SIZE + 12.0 };
+    let title_h = if p.title.is_empty() {
+        0.0
+    } else {
+        TITLE_SIZE + 10.0
+    };
+    let legend_h = if legend.is_empty() {
+        0.0
+    } else {
+        LEGEND_SIZE + 12.0
+    };
     let top = (14.0 + title_h + legend_h + VALUE_SIZE + 10.0).round();
     let min_label_h = 6.0 + VALUE_SIZE + 8.0;
     let diag = std::f64::consts::FRAC_1_SQRT_2;
     let max_label_w_allowed = ((h * 0.42 - min_label_h - 12.0) / diag).max(30.0);
-    let labels: Vec<String> =
-        p.axes.iter().map(|a| fit_label(&a.label, AXIS_LABEL_SIZE, max_label_w_allowed)).collect();
-    let label_ws: Vec<f64> = labels.iter().map(|l| text_width(l, AXIS_LABEL_SIZE)).collect();
+    let labels: Vec<String> = p
+        .axes
+        .iter()
+        .map(|a| fit_label(&a.label, AXIS_LABEL_SIZE, max_label_w_allowed))
+        .collect();
+    let label_ws: Vec<f64> = labels
+        .iter()
+        .map(|l| text_width(l, AXIS_LABEL_SIZE))
+        .collect();
     let longest = label_ws.iter().cloned().fold(0.0, f64::max);
     let bottom_margin = (min_label_h + (longest + AXIS_LABEL_SIZE) * diag + 10.0).round();
     let plot_h = (h - top - bottom_margin).max(40.0).round();
@@ -131,21 +157,36 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
 
     let (y_step, y_ticks) = nice_ticks(0.0, 1.0, 5);
     let y_labels = tick_labels(&y_ticks, y_step);
-    let ytick_w = y_labels.iter().map(|s| text_width(s, TICK_SIZE)).fold(0.0, f64::max);
+    let ytick_w = y_labels
+        .iter()
+        .map(|s| text_width(s, TICK_SIZE))
+        .fold(0.0, f64::max);
     let y_area = 10.0 + LABEL_SIZE + 10.0 + ytick_w + 6.0 + 6.0;
     // The first axis's label runs down-left from its foot: the left margin must hold it.
     let first_label = label_ws.first().copied().unwrap_or(0.0) * diag + 8.0;
     let left = y_area.max(first_label).round();
     let value_half = |j: usize| -> f64 {
         match ranges[j] {
-            Some((lo, hi)) => text_width(&compact(lo), VALUE_SIZE).max(text_width(&compact(hi), VALUE_SIZE)) / 2.0,
+            Some((lo, hi)) => {
+                text_width(&compact(lo), VALUE_SIZE).max(text_width(&compact(hi), VALUE_SIZE)) / 2.0
+            }
             None => 0.0,
         }
     };
-    let right = if n_axes > 0 { (value_half(n_axes - 1) + 10.0).max(20.0) } else { 20.0 };
+    let right = if n_axes > 0 {
+        (value_half(n_axes - 1) + 10.0).max(20.0)
+    } else {
+        20.0
+    };
     let plot_w = (w - left - right).max(40.0).round();
     let ax_x: Vec<f64> = (0..n_axes)
-        .map(|j| if n_axes == 1 { left + plot_w / 2.0 } else { left + plot_w * j as f64 / (n_axes - 1) as f64 })
+        .map(|j| {
+            if n_axes == 1 {
+                left + plot_w / 2.0
+            } else {
+                left + plot_w * j as f64 / (n_axes - 1) as f64
+            }
+        })
         .collect();
     let py = |t: f64| bottom - t * plot_h;
 
@@ -177,13 +218,21 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
     };
     // Base opacity from the expected overlap: `n` lines of width `w` spread over `plot_h`
     // pixels stack about n·w/plot_h deep, and the opacity is chosen so that a column of
-    // average density comes out about 40% inked. Dense bundles stay darker than sparse
-    // regions instead of everything saturating into one block of colour.
+    // average density comes out about a quarter inked (bundles are several times denser than
+    // average). Dense bundles stay darker than sparse regions instead of everything
+    // saturating into one block of colour. 0.012 is about 3/255, the faintest step an 8-bit
+    // renderer still accumulates.
     let base_width = if base.len() > 2000 { 0.6 } else { 0.9 };
     let overlap = base.len().max(1) as f64 * base_width / plot_h;
-    let base_alpha = (0.45 / overlap).clamp(0.012, 0.6);
-    let high_alpha = if high.len() > 100 { 0.7 } else { 0.9 };
-    let high_width = if high.len() > 1000 { 0.8 } else { 1.1 };
+    let base_alpha = (0.3 / overlap).clamp(0.012, 0.6);
+    let high_alpha = if high.len() > 100 { 0.65 } else { 0.9 };
+    let high_width = if high.len() > 1000 {
+        0.7
+    } else if high.len() > 100 {
+        0.9
+    } else {
+        1.2
+    };
     let mut runs = Vec::new();
     if !base.is_empty() {
         svg.open_group(&format!(
@@ -223,7 +272,9 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
         svg.line(left - 5.0, py(t), left, py(t), "");
     }
     svg.close_group();
-    svg.open_group(&format!("font-size=\"{TICK_SIZE}\" fill=\"{INK}\" text-anchor=\"end\""));
+    svg.open_group(&format!(
+        "font-size=\"{TICK_SIZE}\" fill=\"{INK}\" text-anchor=\"end\""
+    ));
     for (t, l) in y_ticks.iter().zip(&y_labels) {
         svg.text(left - 8.0, py(*t) + TICK_SIZE * 0.36, l, "");
     }
@@ -242,7 +293,9 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
         svg.line(x, top, x, bottom, "");
     }
     svg.close_group();
-    svg.open_group(&format!("font-size=\"{VALUE_SIZE}\" fill=\"{INK}\" text-anchor=\"middle\""));
+    svg.open_group(&format!(
+        "font-size=\"{VALUE_SIZE}\" fill=\"{INK}\" text-anchor=\"middle\""
+    ));
     for (j, &x) in ax_x.iter().enumerate() {
         let (lo, hi) = match ranges[j] {
             Some((lo, hi)) => (compact(lo), compact(hi)),
@@ -252,7 +305,9 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
         svg.text(x, bottom + 6.0 + VALUE_SIZE * 0.8, &lo, "");
     }
     svg.close_group();
-    svg.open_group(&format!("font-size=\"{AXIS_LABEL_SIZE}\" fill=\"{INK}\" text-anchor=\"end\""));
+    svg.open_group(&format!(
+        "font-size=\"{AXIS_LABEL_SIZE}\" fill=\"{INK}\" text-anchor=\"end\""
+    ));
     for (j, &x) in ax_x.iter().enumerate() {
         let y = bottom + min_label_h + AXIS_LABEL_SIZE * 0.5;
         // Nudge right by a little so the text's top-right corner sits under the axis.
@@ -276,18 +331,29 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
         let sample = 28.0;
         let gap = 7.0;
         let sep = 28.0;
-        let item_w: Vec<f64> = legend.iter().map(|(_, t)| sample + gap + text_width(t, LEGEND_SIZE)).collect();
+        let item_w: Vec<f64> = legend
+            .iter()
+            .map(|(_, t)| sample + gap + text_width(t, LEGEND_SIZE))
+            .collect();
         let total: f64 = item_w.iter().sum::<f64>() + sep * (legend.len() - 1) as f64;
         let mut x = (cx - total / 2.0).max(8.0);
         let cy = y + LEGEND_SIZE * 0.5 + 2.0;
         for (i, (color, text)) in legend.iter().enumerate() {
-            let (sw, op) = if *color == BASE_COLOR { (2.0, base_alpha.max(0.5)) } else { (2.5, high_alpha) };
+            let (sw, op) = if *color == BASE_COLOR {
+                (2.0, base_alpha.max(0.5))
+            } else {
+                (2.5, high_alpha)
+            };
             svg.line(
                 x,
                 cy,
                 x + sample,
                 cy,
-                &format!("stroke=\"{color}\" stroke-width=\"{}\" stroke-opacity=\"{}\"", num_fine(sw), num_fine(op)),
+                &format!(
+                    "stroke=\"{color}\" stroke-width=\"{}\" stroke-opacity=\"{}\"",
+                    num_fine(sw),
+                    num_fine(op)
+                ),
             );
             svg.text(
                 x + sample + gap,

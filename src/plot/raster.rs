@@ -58,9 +58,51 @@ pub fn svg_to_png(svg: &str, scale: f32) -> Result<Vec<u8>, String> {
     if !(w >= 1.0 && h >= 1.0 && w <= 32768.0 && h <= 32768.0) {
         return Err(format!("image size {w}x{h} px is out of range"));
     }
-    let mut pixmap = tiny_skia::Pixmap::new(w as u32, h as u32)
+    let (w, h) = (w as u32, h as u32);
+    let mut pixmap = tiny_skia::Pixmap::new(w, h)
         .ok_or_else(|| format!("cannot allocate a {w}x{h} px image"))?;
     pixmap.fill(tiny_skia::Color::WHITE);
-    resvg::render(&tree, tiny_skia::Transform::from_scale(scale, scale), &mut pixmap.as_mut());
-    pixmap.encode_png().map_err(|e| format!("PNG encoding failed: {e}"))
+    render_bands(&tree, scale, w, h, bands_for(w, h), pixmap.data_mut())?;
+    pixmap
+        .encode_png()
+        .map_err(|e| format!("PNG encoding failed: {e}"))
+}
+
+/// How many horizontal bands to render in parallel: a fixed function of the image size (never
+/// of the machine's core count), so the bytes do not depend on where they were made.
+fn bands_for(w: u32, h: u32) -> u32 {
+    if (w as u64) * (h as u64) >= 1_000_000 {
+        (h / 64).clamp(1, 8)
+    } else {
+        1
+    }
+}
+
+/// Renders `tree` at `scale` into `data` (a `w`×`h` RGBA pixmap), in `bands` horizontal bands
+/// rendered in parallel. Each band renders the whole tree shifted up by a whole number of
+/// pixels into its own rows; shifts by whole pixels are exact in f32, so the result equals a
+/// single full render.
+pub(crate) fn render_bands(
+    tree: &usvg::Tree,
+    scale: f32,
+    w: u32,
+    h: u32,
+    bands: u32,
+    data: &mut [u8],
+) -> Result<(), String> {
+    use rayon::prelude::*;
+    let bands = bands.clamp(1, h.max(1));
+    let rows_per = h.div_ceil(bands) as usize;
+    let stride = w as usize * 4;
+    data.par_chunks_mut(rows_per * stride)
+        .enumerate()
+        .try_for_each(|(i, chunk)| {
+            let rows = (chunk.len() / stride) as u32;
+            let mut band = tiny_skia::PixmapMut::from_bytes(chunk, w, rows)
+                .ok_or_else(|| "cannot make an image band".to_string())?;
+            let offset = (i * rows_per) as f32;
+            let ts = tiny_skia::Transform::from_row(scale, 0.0, 0.0, scale, 0.0, -offset);
+            resvg::render(tree, ts, &mut band);
+            Ok(())
+        })
 }

@@ -67,13 +67,16 @@ pub struct Svg {
 impl Svg {
     pub fn new(width: u32, height: u32) -> Svg {
         let mut out = String::with_capacity(16 * 1024);
-        let _ = write!(
+        let _ = writeln!(
             out,
             "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" \
-             viewBox=\"0 0 {width} {height}\" font-family=\"{FONT_FAMILY}\">\n"
+             viewBox=\"0 0 {width} {height}\" font-family=\"{FONT_FAMILY}\">"
         );
         // An opaque background so the PNG does not depend on the viewer's canvas colour.
-        let _ = write!(out, "<rect width=\"{width}\" height=\"{height}\" fill=\"#ffffff\"/>\n");
+        let _ = writeln!(
+            out,
+            "<rect width=\"{width}\" height=\"{height}\" fill=\"#ffffff\"/>"
+        );
         Svg { out, width, height }
     }
 
