@@ -170,6 +170,10 @@ pub enum PlotWhat {
         /// Highlight the N lowest-cost feasible designs (repeatable; default 200 and 2000).
         #[arg(long, value_name = "N")]
         top: Vec<usize>,
+        /// Draw only feasible designs (outliers such as fuel blow-ups then stop squashing
+        /// the axes).
+        #[arg(long)]
+        feasible: bool,
     },
 }
 
@@ -562,9 +566,9 @@ fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
             }
             crate::figures::mission_profiles(out, &missions)
         }
-        PlotWhat::Sweep { results, out, top } => {
+        PlotWhat::Sweep { results, out, top, feasible } => {
             let tops: Vec<usize> = if top.is_empty() { vec![0, 200, 2000] } else { std::iter::once(0).chain(top.iter().copied()).collect() };
-            crate::figures::sweep_plots(results, out, &tops)
+            crate::figures::sweep_plots(results, out, &tops, *feasible)
         }
     };
     match res {

@@ -136,7 +136,7 @@ fn trim(x: f64) -> String {
 /// The normalised parallel-coordinates plots of a sweep (thesis Figures 9.1-9.3): all
 /// designs, and the `top` cheapest feasible designs highlighted on top, one figure per entry
 /// of `tops` (0 = no highlight).
-pub fn sweep_plots(results: &Path, dir: &Path, tops: &[usize]) -> Result<Vec<PathBuf>, String> {
+pub fn sweep_plots(results: &Path, dir: &Path, tops: &[usize], feasible_only: bool) -> Result<Vec<PathBuf>, String> {
     let path = results.join("points.csv");
     let open = || std::fs::File::open(&path).map_err(|e| format!("cannot read {}: {}", path.display(), loader::io_reason(&e)));
     let mut lines = BufReader::new(open()?).lines();
@@ -165,6 +165,9 @@ pub fn sweep_plots(results: &Path, dir: &Path, tops: &[usize]) -> Result<Vec<Pat
     for (row, l) in lines.enumerate() {
         let l = l.map_err(|e| e.to_string())?;
         let (v, cost, feasible) = parse(&l);
+        if feasible_only && !feasible {
+            continue;
+        }
         total += 1;
         if v.iter().any(|x| !x.is_finite()) {
             nonfinite += 1;
@@ -189,7 +192,10 @@ pub fn sweep_plots(results: &Path, dir: &Path, tops: &[usize]) -> Result<Vec<Pat
     }
     let mut ranked: Vec<(OrdF, u64)> = best.into_vec();
     ranked.sort();
-    let every = total.div_ceil(plot::MAX_BASE_LINES as u64).max(1);
+    // The drawn set (subsample + extremes + highlighted) must fit the plot's own budget, or
+    // it would be subsampled twice.
+    let budget = (plot::MAX_BASE_LINES as u64).saturating_sub(2 * axes.len() as u64 + maxtop as u64).max(1000);
+    let every = total.div_ceil(budget).max(1);
     let keep_extreme: std::collections::HashSet<u64> = ext.iter().flat_map(|e| [e.1, e.3]).collect();
     let top_rows: std::collections::HashMap<u64, usize> = ranked.iter().enumerate().map(|(k, (_, r))| (*r, k)).collect();
     // Pass 2: the drawn rows.
@@ -204,8 +210,8 @@ pub fn sweep_plots(results: &Path, dir: &Path, tops: &[usize]) -> Result<Vec<Pat
             continue;
         }
         let l = l.map_err(|e| e.to_string())?;
-        let (v, _, _) = parse(&l);
-        if v.iter().any(|x| !x.is_finite()) {
+        let (v, _, feasible) = parse(&l);
+        if v.iter().any(|x| !x.is_finite()) || (feasible_only && !feasible) {
             continue;
         }
         for (k, x) in v.into_iter().enumerate() {
@@ -220,7 +226,8 @@ pub fn sweep_plots(results: &Path, dir: &Path, tops: &[usize]) -> Result<Vec<Pat
             if u.is_empty() || u == "1" { cols[*i].clone() } else { format!("{} ({u})", cols[*i]) }
         })
         .collect();
-    let shown = if every > 1 { format!("every {}th of {} designs", every, group(total)) } else { format!("all {} designs", group(total)) };
+    let which = if feasible_only { "feasible designs" } else { "designs" };
+    let shown = if every > 1 { format!("every {}th of {} {which}", every, group(total)) } else { format!("all {} {which}", group(total)) };
     let skipped = if nonfinite > 0 { format!("; {} with non-finite values left out", group(nonfinite)) } else { String::new() };
     let mut out = Vec::new();
     for &top in tops {

@@ -206,3 +206,48 @@ fn compare_reports_the_thesis_match() {
     assert!(t.contains("all        342     0           6  (348 cells)"), "{t}");
     assert!(!t.contains("UNEXPECTED"), "{t}");
 }
+
+/// Width and height of a PNG, from its IHDR chunk.
+fn png_size(png: &[u8]) -> (u32, u32) {
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "not a PNG");
+    (u32::from_be_bytes(png[16..20].try_into().unwrap()), u32::from_be_bytes(png[20..24].try_into().unwrap()))
+}
+
+#[test]
+fn plots_are_written_as_svg_and_png() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().to_str().unwrap();
+    let o = rdaa(&["plot", "hover", "--out", out]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = rdaa(&["plot", "missions", "studies/thesis.rdaa", "--out", out]);
+    assert!(o.status.success(), "{}", text(&o));
+    for name in ["hover_power_loading", "hover_cp_vs_ct", "hover_figure_of_merit", "mission_full_sim", "mission_vertical_climb"] {
+        let svg = std::fs::read_to_string(d.path().join(format!("{name}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{name}.svg");
+        let png = std::fs::read(d.path().join(format!("{name}.png"))).unwrap();
+        let (w, h) = png_size(&png);
+        assert!(w >= 900 && h >= 600, "{name}.png is {w}x{h}");
+    }
+    let svg = std::fs::read_to_string(d.path().join("hover_cp_vs_ct.svg")).unwrap();
+    for label in ["Thrust Coefficient (C_T)", "Power Coefficient (C_P)", "k = 1.15", "Simplified Momentum Theory"] {
+        assert!(svg.contains(label), "C_P vs C_T figure shows `{label}`");
+    }
+    let svg = std::fs::read_to_string(d.path().join("mission_mission_5.svg")).unwrap();
+    assert!(svg.contains("3: dive (5 min)"), "legs are labelled");
+}
+
+#[test]
+fn sweep_parallel_coordinates() {
+    let d = tempfile::tempdir().unwrap();
+    let res = d.path().join("res");
+    let o = rdaa(&["sweep", "tests/fixtures/sweeps/small.rdaa", "--sweep", "grid", "-q", "--out", res.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = d.path().join("plots");
+    let o = rdaa(&["plot", "sweep", res.to_str().unwrap(), "--out", out.to_str().unwrap(), "--top", "5"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let svg = std::fs::read_to_string(out.join("sweep_parallel_top5.svg")).unwrap();
+    for label in ["mass (kg)", "radius (m)", "E_short (Wh)", "5 lowest cost, feasible", "all 48 designs"] {
+        assert!(svg.contains(label), "parallel plot shows `{label}`");
+    }
+    assert!(png_size(&std::fs::read(out.join("sweep_parallel.png")).unwrap()).0 >= 1400);
+}
