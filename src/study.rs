@@ -333,6 +333,18 @@ pub fn compile_geometry(b: &mut Builder, g: &GeometryDef, scope: &Scope, design_
 
 /// Inlines a model module: binds inputs, compiles its definitions, returns its outputs.
 pub fn inline_model(b: &mut Builder, model: &ast::Model, bindings: &[(ast::Ident, Val)], at: Span) -> Option<HashMap<String, Val>> {
+    inline_model_with(b, model, bindings, at, &HashMap::new())
+}
+
+/// Like [`inline_model`]; an unbound input with a default that `varied` names is an input
+/// slot set per design point instead (a swept model parameter).
+pub fn inline_model_with(
+    b: &mut Builder,
+    model: &ast::Model,
+    bindings: &[(ast::Ident, Val)],
+    at: Span,
+    varied: &HashMap<String, u32>,
+) -> Option<HashMap<String, Val>> {
     let mut scope = Scope { what: "model", ..Scope::default() };
     let mut declared_out: HashMap<String, (Dim, Span)> = HashMap::new();
     let mut outputs: HashMap<String, Val> = HashMap::new();
@@ -384,6 +396,9 @@ pub fn inline_model(b: &mut Builder, model: &ast::Model, bindings: &[(ast::Ident
                             break 'member;
                         }
                         Val { ty: Ty::Num(u.dim), ..*v }
+                    }
+                    (None, Some(_)) if varied.contains_key(&name.name) => {
+                        Val { ty: Ty::Num(u.dim), var: Var::Design, op: Operand::Slot(varied[&name.name]) }
                     }
                     (None, Some(def)) => {
                         let Some(v) = b.expr(def, &Scope { what: "model", ..Scope::default() }) else {
@@ -625,11 +640,23 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
     }
     let geo_scope = Scope { atmospheres: scope.atmospheres.clone(), ..Scope::default() };
     let params = compile_geometry(&mut b, g, &geo_scope, design_inputs);
+    // Swept model parameters (`stage.input`) get their slots now; the stage reads them.
+    let mut stage_inputs: HashMap<String, HashMap<String, u32>> = HashMap::new();
+    for n in design_inputs {
+        if let Some((stage, input)) = n.split_once('.') {
+            let s = b.input_slot(n, Var::Design);
+            stage_inputs.entry(stage.to_string()).or_default().insert(input.to_string(), s);
+        }
+    }
+    // In the order of `design_inputs`, so a sweep can zip its values with them.
     let design_inputs_slots: Vec<(String, u32)> = design_inputs
         .iter()
-        .filter_map(|n| match params.get(n).map(|v| v.op) {
-            Some(Operand::Slot(s)) => Some((n.clone(), s)),
-            _ => None,
+        .filter_map(|n| match n.split_once('.') {
+            Some((st, inp)) => stage_inputs.get(st).and_then(|m| m.get(inp)).map(|s| (n.clone(), *s)),
+            None => match params.get(n).map(|v| v.op) {
+                Some(Operand::Slot(s)) => Some((n.clone(), s)),
+                _ => None,
+            },
         })
         .collect();
     scope.groups.insert("geometry".into(), params);
@@ -764,7 +791,8 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                 if !bind_ok {
                     continue;
                 }
-                if let Some(outs) = inline_model(&mut b, &model.item, &bound, *span) {
+                let varied = stage_inputs.get(&name.name).cloned().unwrap_or_default();
+                if let Some(outs) = inline_model_with(&mut b, &model.item, &bound, *span, &varied) {
                     for (k, v) in &outs {
                         b.name_slot(*v, &format!("{}.{k}", name.name));
                     }

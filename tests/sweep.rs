@@ -233,3 +233,52 @@ fn a_killed_sweep_resumes_to_the_same_bytes() {
     assert_eq!(read(d.path().join("points.csv")), read(whole.path().join("points.csv")));
     assert_eq!(read(d.path().join("ranking.csv")), read(whole.path().join("ranking.csv")));
 }
+
+#[test]
+fn a_model_parameter_can_be_swept() {
+    // `vary rotor.kappa` (the model input's default) gives what varying the geometry
+    // parameter bound to kappa gives.
+    let a = plan(SMALL, "grid");
+    let b = plan(SMALL, "model_param");
+    let (mut ea, mut eb) = (rdaa::sweep::Evaluator::new(&a), rdaa::sweep::Evaluator::new(&b));
+    let ka = a.records.iter().position(|c| c.name == "E_short").unwrap() + a.vary.len();
+    let kb = b.records.iter().position(|c| c.name == "E_short").unwrap() + b.vary.len();
+    for i in 0..48 {
+        let (ra, rb) = (ea.eval(i), eb.eval(i));
+        assert_eq!(ra.values[..3], rb.values[..3], "same point {i}");
+        assert_eq!(ra.values[ka].to_bits(), rb.values[kb].to_bits(), "point {i}");
+    }
+    let d = tempfile::tempdir().unwrap();
+    let o = sweep("model_param", d.path(), &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let head = String::from_utf8(read(d.path().join("points.csv"))).unwrap();
+    assert!(head.starts_with("point,mass,radius,rotor.kappa,E_short,cost"), "{}", head.lines().next().unwrap());
+}
+
+/// Ctrl-C (SIGINT) stops after the current wave with exit status 130 and a valid partial
+/// result; `--resume` then completes it to the uninterrupted bytes.
+#[test]
+fn ctrl_c_leaves_a_resumable_result() {
+    let file = "studies/thesis_sweep.rdaa";
+    let whole = tempfile::tempdir().unwrap();
+    assert!(rdaa(&["sweep", file, "-q", "--limit", "1500", "--out", whole.path().to_str().unwrap()]).status.success());
+    let d = tempfile::tempdir().unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_rdaa"))
+        .args(["sweep", file, "-q", "--limit", "1500", "--out", d.path().to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let out = child.wait_with_output().unwrap();
+    let code = out.status.code();
+    assert!(code == Some(130) || code == Some(0), "exit {code:?}: {}", String::from_utf8_lossy(&out.stderr));
+    if code == Some(130) {
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"), "the message says how to continue");
+        assert!(!d.path().join("ranking.csv").exists(), "no ranking for an incomplete run");
+    }
+    let o = rdaa(&["sweep", file, "-q", "--limit", "1500", "--resume", "--out", d.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(read(d.path().join("points.csv")), read(whole.path().join("points.csv")));
+}

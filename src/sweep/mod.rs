@@ -64,8 +64,8 @@ pub struct SweepPlan {
     pub post_init: Vec<f64>,
     pub post_design: Code,
     pub post_results: Code,
-    /// Slots of the varied parameters in the post program.
-    pub post_inputs: Vec<u32>,
+    /// Slots of the varied geometry parameters in the post program (None: model parameter).
+    pub post_inputs: Vec<Option<u32>>,
     /// Slot of each (mission, pipeline output) in the post program.
     pub post_mission_slots: Vec<Vec<u32>>,
     pub records: Vec<Column>,
@@ -261,18 +261,29 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
     let defaults = study::compile_geometry(&mut probe, &geo, &gscope, &[]);
     let mut vary = Vec::new();
     for v in &sw.vary {
-        let Some(def) = defaults.get(&v.name.name) else {
-            let names: Vec<String> = geo.params.iter().map(|p| p.name.name.clone()).collect();
-            let mut d = Diagnostic::error("E0607", format!("geometry `{}` has no parameter `{}` to vary", geo.name, v.name.name)).at(v.name.span);
-            if let Some(c) = crate::compile::closest(&v.name.name, names.iter()) {
-                d = d.hint(format!("did you mean `{c}`?"));
+        let dim = if let Some((stage, input)) = v.name.name.split_once('.') {
+            // A model parameter: an unbound input with a default of one of the stages.
+            match model_parameter_dim(world, &pipe.item, stage, input) {
+                Ok(d) => d,
+                Err(msg) => {
+                    diags.push(Diagnostic::error("E0619", msg).at(v.name.span).hint("`vary STAGE.INPUT` needs a stage of the pipeline whose model input has a default and is not bound"));
+                    continue;
+                }
             }
-            diags.push(d);
-            continue;
-        };
-        let dim = match def.ty {
-            Ty::Num(d) => d,
-            _ => Dim::NONE,
+        } else {
+            let Some(def) = defaults.get(&v.name.name) else {
+                let names: Vec<String> = geo.params.iter().map(|p| p.name.name.clone()).collect();
+                let mut d = Diagnostic::error("E0607", format!("geometry `{}` has no parameter `{}` to vary", geo.name, v.name.name)).at(v.name.span);
+                if let Some(c) = crate::compile::closest(&v.name.name, names.iter()) {
+                    d = d.hint(format!("did you mean `{c}`?"));
+                }
+                diags.push(d);
+                continue;
+            };
+            match def.ty {
+                Ty::Num(d) => d,
+                _ => Dim::NONE,
+            }
         };
         let disp = match &v.unit {
             Some(u) => match b.unit(u) {
@@ -394,11 +405,11 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
     // The post program: geometry from the varied values, then records, cost, constraints.
     let mut post = Builder::new(atms.as_ref().clone());
     let params = study::compile_geometry(&mut post, &geo, &gscope, &names);
-    let post_inputs: Vec<u32> = names
+    let post_inputs: Vec<Option<u32>> = names
         .iter()
-        .map(|n| match params[n].op {
-            Operand::Slot(s) => s,
-            Operand::Const(_) => unreachable!("varied parameters are input slots"),
+        .map(|n| match params.get(n).map(|v| v.op) {
+            Some(Operand::Slot(s)) => Some(s),
+            _ => None, // a model parameter: not part of the geometry
         })
         .collect();
     let mut scope = Scope { what: "geometry parameter or mission", ..gscope.clone() };
@@ -513,6 +524,33 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
     (Some(plan), diags)
 }
 
+/// The dimension of model input `input` of stage `stage`, if it can be swept.
+fn model_parameter_dim(world: &World, pipe: &ast::Pipeline, stage: &str, input: &str) -> Result<Dim, String> {
+    let (module, bindings) = pipe
+        .members
+        .iter()
+        .find_map(|m| match m {
+            ast::PipelineMember::Stage { name, module, bindings, .. } if name.name == stage => Some((module, bindings)),
+            _ => None,
+        })
+        .ok_or_else(|| format!("pipeline `{}` has no stage `{stage}`", pipe.name.name))?;
+    let model = world.models.get(&module.name).ok_or_else(|| format!("model `{}` is not loaded", module.name))?;
+    if bindings.iter().any(|(n, _)| n.name == input) {
+        return Err(format!("input `{input}` of stage `{stage}` is bound in the pipeline; vary what it is bound to instead"));
+    }
+    for m in &model.item.members {
+        if let ast::ModelMember::Input { name, unit, default } = m {
+            if name.name == input {
+                if default.is_none() {
+                    return Err(format!("input `{input}` of `{}` has no default", module.name));
+                }
+                return crate::compile::unit_value(unit).map(|u| u.dim).map_err(|d| d.message);
+            }
+        }
+    }
+    Err(format!("model `{}` has no input `{input}`", module.name))
+}
+
 fn si_unit(d: &Dim) -> String {
     if d.is_none() {
         return "1".into();
@@ -578,7 +616,9 @@ impl<'a> Evaluator<'a> {
         self.post.clear();
         self.post.extend_from_slice(&p.post_init);
         for (s, v) in p.post_inputs.iter().zip(values) {
-            self.post[*s as usize] = *v;
+            if let Some(s) = s {
+                self.post[*s as usize] = *v;
+            }
         }
         p.post_design.run(&mut self.post, &p.program.atmospheres);
         for (mi, outs) in mission_outputs.iter().enumerate() {
