@@ -214,7 +214,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
 /// Each lane's results are bit-identical to [`run_design`] for that lane.
 pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lane]) -> Vec<Lane> {
     let atm = p.atmospheres.as_slice();
-    p.design_code.run_lanes(slots, atm);
+    p.lane_code[0].run_lanes(slots, atm);
     for s in &p.states {
         slots[s.slot as usize] = slots[s.init as usize];
     }
@@ -237,11 +237,11 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
         for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
             slots[*slot as usize] = [v; LANES];
         }
-        p.leg_code.run_lanes(slots, atm);
+        p.lane_code[1].run_lanes(slots, atm);
         let (n, last_dt) = steps_of(leg.duration, dt);
         for k in 0..n {
             let h = if k + 1 == n { last_dt } else { dt };
-            p.step_code.run_lanes(slots, atm);
+            p.lane_code[2].run_lanes(slots, atm);
             if !started {
                 for (i, o) in p.outputs.iter().enumerate() {
                     first[i] = slots[o.slot as usize];

@@ -557,6 +557,9 @@ pub struct Program {
     pub design_code: Code,
     pub leg_code: Code,
     pub step_code: Code,
+    /// The same three lists unfused, for lanes: a fused op's two-level `match` inside the
+    /// lane loop would stop it vectorising, while separate ops vectorise.
+    pub lane_code: [Code; 3],
     /// Slot of each leg quantity, in [`LEG_FIELDS`] then [`LEG_FLAGS`] order.
     pub leg_slots: Vec<u32>,
     pub states: Vec<StateSpec>,
@@ -581,11 +584,11 @@ impl Program {
         format!(
             "# design ({} ops)\n{}# leg ({} ops)\n{}# step ({} ops)\n{}",
             self.design_code.len(),
-            crate::vm::disassemble(self.design_code.ops(), &name),
+            crate::vm::disassemble(&self.design_code, &name),
             self.leg_code.len(),
-            crate::vm::disassemble(self.leg_code.ops(), &name),
+            crate::vm::disassemble(&self.leg_code, &name),
             self.step_code.len(),
-            crate::vm::disassemble(self.step_code.ops(), &name)
+            crate::vm::disassemble(&self.step_code, &name)
         )
     }
 }
@@ -913,13 +916,43 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
         return Compiled { program: None, diags: b.diags, departures: b.departures, graph: Some(graph) };
     }
     let [design_code, leg_code, step_code] = std::mem::take(&mut b.code);
+    // Slots read outside a code list (by another list, outputs, rates, states) stay stored.
+    let mut outside = HashMap::<u32, usize>::new();
+    for o in &outputs {
+        *outside.entry(o.slot).or_default() += 1;
+    }
+    for (s, _, _) in &states {
+        *outside.entry(s.init).or_default() += 1;
+        if let Some(r) = s.rate {
+            *outside.entry(r).or_default() += 1;
+        }
+    }
+    let lane_code = [Code::new(design_code.clone()), Code::new(leg_code.clone()), Code::new(step_code.clone())];
+    let lists = [&design_code, &leg_code, &step_code];
+    let fused: Vec<Code> = (0..3)
+        .map(|k| {
+            let mut other = outside.clone();
+            for (j, l) in lists.iter().enumerate() {
+                if j != k {
+                    for op in l.iter() {
+                        for r in crate::vm::reads(op) {
+                            *other.entry(r).or_default() += 1;
+                        }
+                    }
+                }
+            }
+            crate::vm::fuse(lists[k].clone(), &|s| other.get(&s).copied().unwrap_or(0))
+        })
+        .collect();
+    let [design_code, leg_code, step_code]: [Code; 3] = fused.try_into().ok().expect("three code lists");
     let program = Program {
         pipeline: pipe.name.name.clone(),
         geometry: g.name.clone(),
         init: b.init.clone(),
-        design_code: Code::new(design_code),
-        leg_code: Code::new(leg_code),
-        step_code: Code::new(step_code),
+        design_code,
+        leg_code,
+        step_code,
+        lane_code,
         leg_slots,
         states: states.into_iter().map(|s| s.0).collect(),
         outputs,

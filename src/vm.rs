@@ -70,6 +70,10 @@ pub enum Op {
     Select(u32, u32, u32, u32),
     /// dst, atmosphere index, quantity index, altitude slot.
     Atmo(u32, u16, u16, u32),
+    /// A chain of arithmetic ops fused by [`fuse`]: `v = a k b`, then each link
+    /// `v = v k c` (or `c k v`), then `d = v`; the intermediates are never stored (each
+    /// was read by the next link only). (k, d, a, b, first link, number of links)
+    Chain(Arith, u32, u32, u32, u32, u16),
 }
 
 impl Op {
@@ -89,8 +93,104 @@ impl Op {
             Op::Un(_, d, a) => d.max(a),
             Op::Select(d, c, t, e) => d.max(c).max(t).max(e),
             Op::Atmo(d, _, _, h) => d.max(h),
+            Op::Chain(_, d, a, b, _, _) => d.max(a).max(b),
         }
     }
+}
+
+/// One link of a fused chain: `v = v k c` when `left`, else `v = c k v`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Link {
+    pub k: Arith,
+    pub left: bool,
+    pub c: u32,
+}
+
+/// The four arithmetic operators, for fused ops.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Arith {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+#[inline(always)]
+pub fn arith(k: Arith, x: f64, y: f64) -> f64 {
+    match k {
+        Arith::Add => x + y,
+        Arith::Sub => x - y,
+        Arith::Mul => x * y,
+        Arith::Div => x / y,
+    }
+}
+
+fn as_arith(op: &Op) -> Option<(Arith, u32, u32, u32)> {
+    match *op {
+        Op::Add(d, a, b) => Some((Arith::Add, d, a, b)),
+        Op::Sub(d, a, b) => Some((Arith::Sub, d, a, b)),
+        Op::Mul(d, a, b) => Some((Arith::Mul, d, a, b)),
+        Op::Div(d, a, b) => Some((Arith::Div, d, a, b)),
+        _ => None,
+    }
+}
+
+/// The slots an op reads (for an unfused op; chains are built after this is needed).
+pub fn reads(op: &Op) -> Vec<u32> {
+    match *op {
+        Op::Add(_, a, b) | Op::Sub(_, a, b) | Op::Mul(_, a, b) | Op::Div(_, a, b) | Op::Bin(_, _, a, b) => vec![a, b],
+        Op::Un(_, _, a) => vec![a],
+        Op::Select(_, c, t, e) => vec![c, t, e],
+        Op::Atmo(_, _, _, h) => vec![h],
+        Op::Chain(_, _, a, b, _, _) => vec![a, b],
+    }
+}
+
+/// Peephole fusion: a run of arithmetic ops in which each result is read exactly once, by
+/// the very next op, becomes one chain, so the intermediates stay in a register instead of
+/// a store and a load on the critical path. Same operations in the same order, so the
+/// results are bit-identical. `reads_elsewhere(slot)` counts the slot's reads outside `ops`
+/// (other code, outputs, rates, states); such slots are never fused away.
+pub fn fuse(ops: Vec<Op>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
+    let mut count = std::collections::HashMap::<u32, usize>::new();
+    for op in &ops {
+        for r in reads(op) {
+            *count.entry(r).or_default() += 1;
+        }
+    }
+    let single = |t: u32| count.get(&t).copied().unwrap_or(0) == 1 && reads_elsewhere(t) == 0;
+    let mut out = Vec::with_capacity(ops.len());
+    let mut links: Vec<Link> = Vec::new();
+    let mut i = 0;
+    while i < ops.len() {
+        let Some((k0, mut t, a, b)) = as_arith(&ops[i]) else {
+            out.push(ops[i]);
+            i += 1;
+            continue;
+        };
+        let start = links.len();
+        let mut j = i + 1;
+        while j < ops.len() && single(t) {
+            let Some((k, d, x, y)) = as_arith(&ops[j]) else { break };
+            if (x == t) == (y == t) {
+                break;
+            }
+            let (left, c) = if x == t { (true, y) } else { (false, x) };
+            links.push(Link { k, left, c });
+            t = d;
+            j += 1;
+        }
+        let n = links.len() - start;
+        if n == 0 || n > u16::MAX as usize {
+            links.truncate(start);
+            out.push(ops[i]);
+            i += 1;
+        } else {
+            out.push(Op::Chain(k0, t, a, b, start as u32, n as u16));
+            i = j;
+        }
+    }
+    Code::with_links(out, links)
 }
 
 /// A list of ops with the highest slot it touches, so a run checks the slot vector once
@@ -98,14 +198,26 @@ impl Op {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Code {
     ops: Vec<Op>,
+    links: Vec<Link>,
     /// One past the highest slot index used (0 when empty).
     needs: usize,
 }
 
 impl Code {
     pub fn new(ops: Vec<Op>) -> Code {
-        let needs = ops.iter().map(|o| o.max_slot() as usize + 1).max().unwrap_or(0);
-        Code { ops, needs }
+        Code::with_links(ops, Vec::new())
+    }
+    fn with_links(ops: Vec<Op>, links: Vec<Link>) -> Code {
+        for op in &ops {
+            if let Op::Chain(_, _, _, _, start, n) = *op {
+                assert!(start as usize + n as usize <= links.len(), "chain links out of range");
+            }
+        }
+        let needs = ops.iter().map(|o| o.max_slot() as usize + 1).chain(links.iter().map(|l| l.c as usize + 1)).max().unwrap_or(0);
+        Code { ops, links, needs }
+    }
+    pub fn links(&self) -> &[Link] {
+        &self.links
     }
     pub fn ops(&self) -> &[Op] {
         &self.ops
@@ -136,6 +248,14 @@ impl Code {
                 Op::Bin(f, d, a, b) => set(d, bin(f, get(a), get(b))),
                 Op::Select(d, c, t, e) => set(d, if get(c) != 0.0 { get(t) } else { get(e) }),
                 Op::Atmo(d, atm, q, h) => set(d, atmospheres[atm as usize].eval(q as usize, get(h))),
+                Op::Chain(k, d, a, b, start, n) => {
+                    let mut v = arith(k, get(a), get(b));
+                    // SAFETY of the indexing: checked in `with_links`.
+                    for l in &self.links[start as usize..start as usize + n as usize] {
+                        v = if l.left { arith(l.k, v, get(l.c)) } else { arith(l.k, get(l.c), v) };
+                    }
+                    set(d, v)
+                }
             }
         }
     }
@@ -203,6 +323,22 @@ impl Code {
                 Op::Atmo(d, atm, q, h) => {
                     let x = get(h);
                     lanes!(d, l, atmospheres[atm as usize].eval(q as usize, x[l]))
+                }
+                Op::Chain(k, d, a, b, start, n) => {
+                    // Lanes normally run unfused code (see `Program::lane_code`); this is
+                    // the correct, slower fallback.
+                    let (x, y) = (get(a), get(b));
+                    let mut v = [0.0; LANES];
+                    for l in 0..LANES {
+                        v[l] = arith(k, x[l], y[l]);
+                    }
+                    for link in &self.links[start as usize..start as usize + n as usize] {
+                        let c = get(link.c);
+                        for l in 0..LANES {
+                            v[l] = if link.left { arith(link.k, v[l], c[l]) } else { arith(link.k, c[l], v[l]) };
+                        }
+                    }
+                    set(d, v)
                 }
             }
         }
@@ -343,9 +479,9 @@ pub fn cosd(x: f64) -> f64 {
 }
 
 /// Human-readable listing of compiled code (snapshotted, so compiler changes show in review).
-pub fn disassemble(code: &[Op], name: &dyn Fn(u32) -> String) -> String {
+pub fn disassemble(code: &Code, name: &dyn Fn(u32) -> String) -> String {
     let mut out = String::new();
-    for op in code {
+    for op in code.ops() {
         let line = match *op {
             Op::Add(d, a, c) => format!("{} = Add {} {}", name(d), name(a), name(c)),
             Op::Sub(d, a, c) => format!("{} = Sub {} {}", name(d), name(a), name(c)),
@@ -355,6 +491,13 @@ pub fn disassemble(code: &[Op], name: &dyn Fn(u32) -> String) -> String {
             Op::Un(f, d, a) => format!("{} = {:?} {}", name(d), f, name(a)),
             Op::Select(d, c, t, e) => format!("{} = if {} then {} else {}", name(d), name(c), name(t), name(e)),
             Op::Atmo(d, atm, q, h) => format!("{} = atmosphere#{atm}.q{q}({})", name(d), name(h)),
+            Op::Chain(k, d, a, b, start, n) => {
+                let mut e = format!("{:?} {} {}", k, name(a), name(b));
+                for l in &code.links()[start as usize..start as usize + n as usize] {
+                    e = if l.left { format!("{:?} ({e}) {}", l.k, name(l.c)) } else { format!("{:?} {} ({e})", l.k, name(l.c)) };
+                }
+                format!("{} = {e}", name(d))
+            }
         };
         out.push_str(&line);
         out.push('\n');
