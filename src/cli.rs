@@ -120,7 +120,7 @@ pub enum Command {
         /// The shard folders (any order).
         #[arg(required = true)]
         shards: Vec<PathBuf>,
-        /// Size of the ranking (default: 200).
+        /// Size of the ranking (default: the sweep's `rank`).
         #[arg(long)]
         rank: Option<usize>,
     },
@@ -251,6 +251,23 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
         Ok(x) => x,
         Err(code) => return code,
     };
+    // Sweeps are checked too (their levels, records, cost and constraints).
+    let mut sweep_diags = Vec::new();
+    let mut sweep_points = Vec::new();
+    for sw in &world.sweeps {
+        let (plan, ds) = crate::sweep::plan(&world, Some(&sw.item.name.name));
+        // The study-level checks already passed, so whatever `plan` reports is the sweep's.
+        sweep_diags.extend(ds);
+        if let Some(p) = plan {
+            sweep_points.push((p.name.clone(), p.points));
+        }
+    }
+    if !sweep_diags.is_empty() {
+        print_diags(&world, &sweep_diags);
+        if sweep_diags.iter().any(|d| d.severity == diag::Severity::Error) {
+            return EXIT_STUDY;
+        }
+    }
     let deps: Vec<study_dep::Dep> = match &st {
         Some(s) => s.departures.iter().map(|(d, _)| study_dep::from(&world, d)).collect(),
         None => study::all_departures(&world).iter().map(|d| study_dep::from(&world, d)).collect(),
@@ -275,6 +292,9 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
             deps.len(),
             if deps.len() == 1 { "" } else { "s" }
         )),
+    }
+    for (name, n) in &sweep_points {
+        out.push_str(&format!("ok: sweep `{name}`: {n} points\n"));
     }
     if departures {
         for d in &deps {

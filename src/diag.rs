@@ -52,6 +52,9 @@ impl Sources {
         self.files.push(SourceFile { name, path, text });
         FileId(self.files.len() as u32 - 1)
     }
+    pub fn all(&self) -> &[SourceFile] {
+        &self.files
+    }
     pub fn get(&self, id: FileId) -> &SourceFile {
         &self.files[id.0 as usize]
     }

@@ -755,9 +755,9 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
         if scope.locals.contains_key(&n.name) {
             b.error(Diagnostic::error("E0443", format!("`{}` is already a state of pipeline `{}`", n.name, pipe.name.name)).at(n.span));
         }
-        if n.kind == "stage" && matches!(n.name.as_str(), "leg" | "geometry" | "state") || scope.atmospheres.contains_key(&n.name) {
+        if (n.kind == "stage" && matches!(n.name.as_str(), "leg" | "geometry" | "state")) || scope.atmospheres.contains_key(&n.name) {
             b.error(
-                Diagnostic::error("E0454", format!("a stage cannot be named `{}`", n.name))
+                Diagnostic::error("E0454", format!("a {} cannot be named `{}`", n.kind, n.name))
                     .at(n.span)
                     .hint("`leg`, `geometry`, `state` and atmosphere names are taken: `leg.speed` must keep meaning the leg"),
             );

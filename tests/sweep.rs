@@ -93,7 +93,8 @@ fn shards_merge_into_the_single_run_bytes() {
         assert!(o.status.success(), "{}", text(&o));
     }
     let merged = tempfile::tempdir().unwrap();
-    let mut args = vec!["merge", "--out", merged.path().to_str().unwrap(), "--rank", "5"];
+    // No --rank: the manifests carry the sweep's rank.
+    let mut args = vec!["merge", "--out", merged.path().to_str().unwrap()];
     // Any order of the shard folders.
     let order = [2usize, 0, 1];
     let paths: Vec<String> = order.iter().map(|i| parts[*i].path().to_str().unwrap().to_string()).collect();

@@ -166,6 +166,25 @@ fn level_at(v: &VarySpec, u: f64) -> f64 {
     }
 }
 
+/// A number literal without a unit, possibly negated.
+fn is_plain_number(e: &Expr) -> bool {
+    match &e.kind {
+        ExprKind::Number { unit: None, .. } => true,
+        ExprKind::Unary(ast::UnOp::Neg, x) => is_plain_number(x),
+        _ => false,
+    }
+}
+
+/// A whole, non-negative, dimensionless constant (sample sizes, seeds, ranks).
+fn count(b: &mut Builder, e: &Expr, what: &str) -> Option<u64> {
+    let (v, ty) = const_num(b, e, &Scope::default())?;
+    if !fits(&ty, &Dim::NONE) || v < 0.0 || v.fract() != 0.0 || v > 9.0e15 {
+        b.error(Diagnostic::error("E0614", format!("{what} must be a whole, dimensionless number")).at(e.span).label(format!("this is {v} ({})", show_ty(&ty))));
+        return None;
+    }
+    Some(v as u64)
+}
+
 fn const_num(b: &mut Builder, e: &Expr, scope: &Scope) -> Option<(f64, Ty)> {
     let v = b.expr(e, scope)?;
     match v.const_value() {
@@ -298,17 +317,19 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
         };
         let mut levels = Vec::new();
         let mut ok = true;
-        let check_dim = |b: &mut Builder, x: (f64, Ty), e: &Expr| -> Option<f64> {
+        // A plain number (no unit written) is read in the display unit, when there is one;
+        // `difference` levels (a range step) take its scale but not its offset.
+        let check_dim = |b: &mut Builder, x: (f64, Ty), e: &Expr, difference: bool| -> Option<f64> {
+            if let (true, Some((un, _))) = (is_plain_number(e), disp.as_ref()) {
+                return Some(if difference { x.0 * un.scale } else { x.0 * un.scale + un.offset });
+            }
             if fits(&x.1, &dim) {
                 Some(x.0)
-            } else if x.1 == Ty::Num(Dim::NONE) && disp.is_some() {
-                let (un, _) = disp.as_ref().unwrap();
-                Some(x.0 * un.scale + un.offset)
             } else {
                 b.error(
                     Diagnostic::error("E0609", format!("`{}` is {dim}, this level is {}", v.name.name, show_ty(&x.1)))
                         .at(e.span)
-                        .hint(format!("give the level a unit, or the vary a display unit: `vary {} = [...] [unit]`", v.name.name)),
+                        .hint(format!("give the level a unit, or the vary a display unit: `vary {} = [...] in UNIT`", v.name.name)),
                 );
                 None
             }
@@ -316,7 +337,7 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
         let continuous = match &v.levels {
             Levels::List(items) => {
                 for e in items {
-                    match const_num(&mut b, e, &Scope::default()).and_then(|x| check_dim(&mut b, x, e)) {
+                    match const_num(&mut b, e, &Scope::default()).and_then(|x| check_dim(&mut b, x, e, false)) {
                         Some(x) => levels.push(x),
                         None => ok = false,
                     }
@@ -333,8 +354,8 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
                     b.error(Diagnostic::error("E0610", "levels are `[a, b, ...]`, `linspace(a, b, n)` or `range(a, b, step)`").at(e.span));
                     continue;
                 }
-                let a = const_num(&mut b, &args[0], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[0]));
-                let z = const_num(&mut b, &args[1], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[1]));
+                let a = const_num(&mut b, &args[0], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[0], false));
+                let z = const_num(&mut b, &args[1], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[1], false));
                 let (Some(a), Some(z)) = (a, z) else { continue };
                 if f == "linspace" {
                     let Some((n, ty)) = const_num(&mut b, &args[2], &Scope::default()) else { continue };
@@ -347,7 +368,7 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
                         levels.push(if n == 1 { a } else if k == n - 1 { z } else { a + (z - a) * k as f64 / (n - 1) as f64 });
                     }
                 } else {
-                    let Some(st) = const_num(&mut b, &args[2], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[2])) else { continue };
+                    let Some(st) = const_num(&mut b, &args[2], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[2], true)) else { continue };
                     if st <= 0.0 || z < a || (z - a) / st > 1e9 {
                         b.error(Diagnostic::error("E0612", "range(a, b, step) needs a <= b and a positive step giving at most 10^9 levels").at(e.span));
                         continue;
@@ -376,20 +397,17 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
     let sampling = match &sw.sample {
         Sample::Grid => Sampling::Grid,
         Sample::Random { n, seed } | Sample::Latin { n, seed } => {
-            let nv = const_num(&mut b, n, &Scope::default());
-            let sv = const_num(&mut b, seed, &Scope::default());
+            let nv = count(&mut b, n, "the sample size");
+            let sv = count(&mut b, seed, "the seed");
             match (nv, sv) {
-                (Some((n, _)), Some((s, _))) if n >= 1.0 && n.fract() == 0.0 && s >= 0.0 && s.fract() == 0.0 => {
+                (Some(n), Some(seed)) if n >= 1 => {
                     if matches!(sw.sample, Sample::Random { .. }) {
-                        Sampling::Random { n: n as u64, seed: s as u64 }
+                        Sampling::Random { n, seed }
                     } else {
-                        Sampling::Latin { n: n as u64, seed: s as u64 }
+                        Sampling::Latin { n, seed }
                     }
                 }
-                _ => {
-                    b.error(Diagnostic::error("E0614", "a sample needs a whole number of points and a whole-number seed").at(n.span.to(seed.span)));
-                    Sampling::Grid
-                }
+                _ => Sampling::Grid,
             }
         }
     };
@@ -476,15 +494,22 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
         }
     }
     let rank = match &sw.rank {
-        Some(e) => match const_num(&mut post, e, &Scope::default()) {
-            Some((n, _)) if n >= 1.0 && n.fract() == 0.0 => n as usize,
-            _ => {
-                post.error(Diagnostic::error("E0618", "rank needs a whole number of points").at(e.span));
-                100
-            }
-        },
+        Some(e) => count(&mut post, e, "rank").filter(|n| *n >= 1).map_or(100, |n| n as usize),
         None => 100,
     };
+    // Column names must be unique and must not shadow the fixed columns.
+    let mut taken: Vec<&str> = vec!["point", "cost", "feasible", "violated"];
+    taken.extend(vary.iter().map(|v| v.name.as_str()));
+    for r in &sw.records {
+        if taken.contains(&r.name.name.as_str()) {
+            post.error(
+                Diagnostic::error("E0620", format!("record `{}` would repeat a column of points.csv", r.name.name))
+                    .at(r.name.span)
+                    .hint("points.csv already has `point`, the varied parameters, `cost`, `feasible` and `violated`; rename the record"),
+            );
+        }
+        taken.push(&r.name.name);
+    }
     diags.append(&mut post.diags);
     let Some(cost) = cost else { return (None, diags) };
     if diags.iter().any(|d| d.severity == crate::diag::Severity::Error) {
@@ -496,9 +521,16 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
     };
     let [pd, pr, pstep] = std::mem::take(&mut post.code);
     debug_assert!(pstep.is_empty());
-    let mut fp = fnv(world.sources.get(world.root_file.unwrap()).text.as_bytes(), 0xcbf2_9ce4_8422_2325);
-    for m in world.models.values() {
-        fp = fnv(world.sources.get(m.file).text.as_bytes(), fp);
+    // Every source the sweep was built from (study, imports, modules, tables).
+    let mut fp = 0xcbf2_9ce4_8422_2325;
+    for f in world.sources.all() {
+        fp = fnv(f.text.as_bytes(), fp);
+    }
+    for a in world.atmospheres.iter() {
+        if let ast::AtmosphereSource::Table(t) = &a.item.source {
+            let base = world.sources.get(a.file).path.as_ref().and_then(|p| p.parent().map(|x| x.to_path_buf())).unwrap_or_default();
+            fp = fnv(&std::fs::read(base.join(&t.value)).unwrap_or_default(), fp);
+        }
     }
     fp = fnv(sw.name.name.as_bytes(), fp);
     let plan = SweepPlan {

@@ -53,6 +53,8 @@ struct Manifest {
     limit: Option<u64>,
     columns: Vec<String>,
     units: Vec<String>,
+    /// The sweep's `rank`, so `merge` ranks as a single run would.
+    rank: usize,
     complete: bool,
 }
 
@@ -145,6 +147,7 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
         limit: opts.limit,
         columns: head.trim_end().split(',').map(String::from).collect(),
         units: units(plan),
+        rank: plan.rank,
         complete: false,
     };
     let mut done = 0u64;
@@ -352,6 +355,7 @@ pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>) -> Result<(u64
     std::fs::rename(&tmp, out.join("points.csv")).map_err(|e| e.to_string())?;
     let merged = Manifest { shard: None, start: 0, end: expect, complete: true, ..first };
     write_json_atomic(&out.join("sweep.json"), &merged)?;
-    let feasible = rank_file(&out.join("points.csv"), &out.join("ranking.csv"), rank.unwrap_or(200))?;
+    let merged_rank = merged.rank;
+    let feasible = rank_file(&out.join("points.csv"), &out.join("ranking.csv"), rank.unwrap_or(merged_rank))?;
     Ok((rows, feasible))
 }

@@ -273,7 +273,7 @@ fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diagnost
                 }
             };
             let word = found.trim_matches('`');
-            let item_kw = ["model", "geometry", "mission", "atmosphere", "pipeline", "study", "use", "import"];
+            let item_kw = ["model", "geometry", "mission", "atmosphere", "pipeline", "study", "sweep", "use", "import"];
             let hint = if item_kw.contains(&word) && e.line_col != pest::error::LineColLocation::Pos((1, 1)) {
                 Some(format!("a new `{word}` starts here: is a closing `}}` or `)` missing before it?"))
             } else if positives.contains(&Rule::ident) && found.starts_with('`') && is_keyword(word) {
