@@ -370,7 +370,7 @@ impl Builder {
 
     fn lookup(&mut self, parts: &[Ident], scope: &Scope, span: Span) -> Option<Val> {
         let first = &parts[0];
-        if scope.poisoned.contains(&first.name) {
+        if scope.poisoned.contains(&first.name) || (parts.len() == 2 && scope.poisoned.contains(&format!("{}.{}", first.name, parts[1].name))) {
             return None;
         }
         if parts.len() == 1 {

@@ -662,6 +662,12 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
             },
         })
         .collect();
+    // A parameter whose definition failed (already reported) is silent when read.
+    for p in &g.params {
+        if !params.contains_key(&p.name.name) {
+            scope.poisoned.insert(format!("geometry.{}", p.name.name));
+        }
+    }
     scope.groups.insert("geometry".into(), params);
 
     let mut leg = HashMap::new();
