@@ -246,6 +246,15 @@ fn load_and_check(g: &Global, file: &Path, which: Option<&str>) -> Result<(World
     Ok((world, st))
 }
 
+/// Loads and checks a file that must define a study.
+fn load_study(g: &Global, file: &Path, which: Option<&str>) -> Result<study::Study, u8> {
+    let (_world, st) = load_and_check(g, file, which)?;
+    st.ok_or_else(|| {
+        eprintln!("error: {} defines no study\n  = hint: a study file has `study name {{ integrator euler step 1 s  run <pipeline> on <geometries> over <missions> }}`", file.display());
+        EXIT_STUDY
+    })
+}
+
 fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> u8 {
     let (world, st) = match load_and_check(g, file, which) {
         Ok(x) => x,
@@ -327,13 +336,9 @@ mod study_dep {
 }
 
 fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: bool, which: Option<&str>) -> u8 {
-    let (_world, st) = match load_and_check(g, file, which) {
-        Ok(x) => x,
+    let st = match load_study(g, file, which) {
+        Ok(s) => s,
         Err(code) => return code,
-    };
-    let Some(st) = st else {
-        eprintln!("error: {} defines no study to run\n  = hint: a study file has `study name {{ integrator euler step 1 s  run <pipeline> on <geometries> over <missions> }}`", file.display());
-        return EXIT_STUDY;
     };
     let results = crate::exec::run_study(&st);
     if !quiet {
@@ -370,13 +375,9 @@ fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: b
 }
 
 fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> u8 {
-    let (_w, st) = match load_and_check(g, file, which) {
-        Ok(x) => x,
+    let st = match load_study(g, file, which) {
+        Ok(s) => s,
         Err(code) => return code,
-    };
-    let Some(st) = st else {
-        eprintln!("error: {} defines no study", file.display());
-        return EXIT_STUDY;
     };
     let mut s = format!("digraph \"{}\" {{\n  rankdir=LR;\n", st.name);
     for gr in &st.graphs {
@@ -440,13 +441,9 @@ fn cmd_units() -> u8 {
 }
 
 fn cmd_disasm(g: &Global, file: &Path, which: Option<&str>) -> u8 {
-    let (_w, st) = match load_and_check(g, file, which) {
-        Ok(x) => x,
+    let st = match load_study(g, file, which) {
+        Ok(s) => s,
         Err(code) => return code,
-    };
-    let Some(st) = st else {
-        eprintln!("error: {} defines no study", file.display());
-        return EXIT_STUDY;
     };
     for p in &st.programs {
         println!("## pipeline {} / geometry {}\n{}", p.pipeline, p.geometry, p.disassemble());
