@@ -274,7 +274,9 @@ fn ctrl_c_leaves_a_resumable_result() {
     let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
     let out = child.wait_with_output().unwrap();
     let code = out.status.code();
-    assert!(code == Some(130) || code == Some(0), "exit {code:?}: {}", String::from_utf8_lossy(&out.stderr));
+    // 130: stopped after a wave; 0: finished first; None: the signal came before the
+    // handler was installed (default action). Resuming must give the same bytes in all cases.
+    assert!(matches!(code, Some(130) | Some(0) | None), "exit {code:?}: {}", String::from_utf8_lossy(&out.stderr));
     if code == Some(130) {
         assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"), "the message says how to continue");
         assert!(!d.path().join("ranking.csv").exists(), "no ranking for an incomplete run");
