@@ -55,6 +55,17 @@ impl SearchPath {
         if let Some(p) = project_models_dir(anchor) {
             roots.push(Root::Dir { path: p, origin: "project models/" });
         }
+        // The same folder named twice (say --models models/ in the project) is one root.
+        let mut seen: Vec<PathBuf> = Vec::new();
+        roots.retain(|r| match r {
+            Root::Dir { path, .. } => {
+                let c = canonical(path);
+                let new = !seen.contains(&c);
+                seen.push(c);
+                new
+            }
+            Root::Embedded => true,
+        });
         roots.push(Root::Embedded);
         SearchPath { roots }
     }
@@ -281,6 +292,10 @@ struct Loader<'a> {
 impl Loader<'_> {
     fn load_file(&mut self, fid: FileId) {
         let text = self.world.sources.get(fid).text.clone();
+        // Recorded before parsing, so a broken file reached twice is reported once.
+        if let Some(p) = self.world.sources.get(fid).path.clone() {
+            self.done.push(p);
+        }
         let file = match syntax::parse_file(fid, &text) {
             Ok(f) => f,
             Err(ds) => {
@@ -289,8 +304,7 @@ impl Loader<'_> {
             }
         };
         if let Some(p) = self.world.sources.get(fid).path.clone() {
-            self.stack.push(p.clone());
-            self.done.push(p);
+            self.stack.push(p);
         }
         for item in file.items {
             self.add_item(item, fid);

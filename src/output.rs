@@ -178,24 +178,27 @@ pub fn to_json(t: &Table) -> Vec<u8> {
     v
 }
 
-/// Writes several files so that each either appears complete or not at all: every file is
-/// first written and synced under a temporary name in the same folder, then all are
-/// renamed. A failure before the renames leaves the previous results untouched.
+/// Writes several files as one result: every file is first written and synced under a
+/// temporary name in the same folder; then the previous files are moved aside, the new ones
+/// renamed into place, and the old ones deleted. If any step fails, the new files are
+/// removed and the previous ones restored, so the folder holds either the whole previous
+/// result or the whole new one, never a mix or a partial file.
 pub fn write_atomically(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create output folder {}: {}", dir.display(), crate::loader::io_reason(&e)))?;
+    let pid = std::process::id();
     let mut temps: Vec<(PathBuf, PathBuf)> = Vec::new();
-    let cleanup = |temps: &[(PathBuf, PathBuf)]| {
-        for (t, _) in temps {
-            let _ = std::fs::remove_file(t);
+    let remove_all = |paths: &mut dyn Iterator<Item = &PathBuf>| {
+        for p in paths {
+            let _ = std::fs::remove_file(p);
         }
     };
     for (name, bytes) in files {
         let target = dir.join(name);
         if target.is_dir() {
-            cleanup(&temps);
+            remove_all(&mut temps.iter().map(|t| &t.0));
             return Err(format!("{} is a folder; cannot write results there", target.display()));
         }
-        let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+        let tmp = dir.join(format!(".{name}.tmp-{pid}"));
         let res = (|| -> std::io::Result<()> {
             let mut f = std::fs::File::create(&tmp)?;
             f.write_all(bytes)?;
@@ -203,20 +206,43 @@ pub fn write_atomically(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<Vec<Pat
         })();
         if let Err(e) = res {
             let _ = std::fs::remove_file(&tmp);
-            cleanup(&temps);
+            remove_all(&mut temps.iter().map(|t| &t.0));
             return Err(format!("cannot write {}: {}", tmp.display(), crate::loader::io_reason(&e)));
         }
         temps.push((tmp, target));
     }
-    let mut written = Vec::new();
+    // Move the previous result aside, then put the new one in place.
+    let mut backups: Vec<(PathBuf, PathBuf)> = Vec::new();
+    let mut placed: Vec<PathBuf> = Vec::new();
+    let mut failure = None;
     for (tmp, target) in &temps {
-        if let Err(e) = std::fs::rename(tmp, target) {
-            cleanup(&temps);
-            return Err(format!("cannot move results into {}: {}", target.display(), crate::loader::io_reason(&e)));
+        if target.exists() {
+            let bak = dir.join(format!(".{}.bak-{pid}", target.file_name().unwrap().to_string_lossy()));
+            if let Err(e) = std::fs::rename(target, &bak) {
+                failure = Some(format!("cannot move the previous {} aside: {}", target.display(), crate::loader::io_reason(&e)));
+                break;
+            }
+            backups.push((bak, target.clone()));
         }
-        written.push(target.clone());
+        if let Err(e) = std::fs::rename(tmp, target) {
+            failure = Some(format!("cannot move results into {}: {}", target.display(), crate::loader::io_reason(&e)));
+            break;
+        }
+        placed.push(target.clone());
     }
-    Ok(written)
+    if let Some(msg) = failure {
+        remove_all(&mut placed.iter());
+        for (bak, target) in &backups {
+            let _ = std::fs::rename(bak, target);
+        }
+        remove_all(&mut temps.iter().map(|t| &t.0));
+        return Err(msg);
+    }
+    remove_all(&mut backups.iter().map(|b| &b.0));
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(placed)
 }
 
 /// Thesis-style text tables: for each (case, geometry) and output, legs down, missions across.

@@ -299,6 +299,7 @@ pub fn compile_geometry(b: &mut Builder, g: &GeometryDef, scope: &Scope, design_
             sc.poisoned.insert(p.name.name.clone());
             continue;
         };
+        let mut v = v;
         if let Some(u) = &p.unit {
             if let Some(unit) = b.unit(u) {
                 if !fits(&v.ty, &unit.dim) {
@@ -307,8 +308,11 @@ pub fn compile_geometry(b: &mut Builder, g: &GeometryDef, scope: &Scope, design_
                             .at(p.value.span)
                             .note(u.span, "declared here"),
                     );
+                    sc.poisoned.insert(p.name.name.clone());
                     continue;
                 }
+                // The declared dimension is the parameter's (a plain `0` included).
+                v = Val { ty: Ty::Num(unit.dim), ..v };
             }
         }
         if v.ty == Ty::Bool {
@@ -440,6 +444,7 @@ pub fn inline_model_with(
                     ok = false;
                     break 'member;
                 };
+                let mut v = v;
                 if let Some(u) = unit {
                     if let Some(un) = b.unit(u) {
                         if !fits(&v.ty, &un.dim) {
@@ -452,6 +457,7 @@ pub fn inline_model_with(
                             ok = false;
                             break 'member;
                         }
+                        v = Val { ty: Ty::Num(un.dim), ..v };
                     }
                 }
                 define(b, &mut scope, name, v);
@@ -691,7 +697,9 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
         if let PipelineMember::State { name, unit, init } = m {
             scope.poisoned.insert(name.name.clone());
             let Some(u) = b.unit(unit) else { continue };
-            let init_scope = Scope { locals: HashMap::new(), ..scope.clone() };
+            // The state itself is not known yet: `state x: m = x` is an unknown name.
+            let mut init_scope = Scope { locals: HashMap::new(), ..scope.clone() };
+            init_scope.poisoned.remove(&name.name);
             let Some(iv) = b.expr(init, &init_scope) else { continue };
             if !fits(&iv.ty, &u.dim) {
                 b.error(
@@ -810,13 +818,14 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                 }
             }
             PipelineMember::Let { name, unit, value } => {
-                let Some(v) = b.expr(value, &scope) else { continue };
+                let Some(mut v) = b.expr(value, &scope) else { continue };
                 if let Some(u) = unit {
                     if let Some(un) = b.unit(u) {
                         if !fits(&v.ty, &un.dim) {
                             b.error(Diagnostic::error("E0426", format!("`{}` is declared {} but its value is {}", name.name, un.dim, show_ty(&v.ty))).at(value.span).note(u.span, "declared here"));
                             continue;
                         }
+                        v = Val { ty: Ty::Num(un.dim), ..v };
                     }
                 }
                 b.name_slot(v, &name.name);
@@ -913,6 +922,24 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
             }
             _ => {}
         }
+    }
+    const TABLE_COLUMNS: [&str; 16] = [
+        "case", "geometry", "mission", "leg", "kind", "label", "duration_s", "length_m", "speed_m_s", "vrate_m_s", "fpa_deg", "legs", "steps", "point", "cost", "feasible",
+    ];
+    for o in &outputs {
+        if TABLE_COLUMNS.contains(&o.name.as_str()) {
+            b.error(
+                Diagnostic::error("E0455", format!("output `{}` would repeat a column of legs.csv / missions.csv", o.name))
+                    .at(o.span)
+                    .hint("the tables already have case, geometry, mission, leg, kind, label, duration_s, length_m, speed_m_s, vrate_m_s, fpa_deg, legs and steps; rename the output"),
+            );
+        }
+    }
+    // Every declared output must have compiled, or an error must say why (a failure that
+    // reported nothing would silently drop a column).
+    let declared = pipe.members.iter().filter(|m| matches!(m, PipelineMember::Output { .. })).count();
+    if b.diags.is_empty() && outputs.len() != declared {
+        b.error(Diagnostic::error("E0001", format!("internal error: {} of the outputs of pipeline `{}` could not be compiled", declared - outputs.len(), pipe.name.name)).at(pipe.name.span));
     }
     if outputs.is_empty() && b.diags.is_empty() {
         b.error(Diagnostic::error("E0452", format!("pipeline `{}` has no outputs", pipe.name.name)).at(pipe.name.span).hint("add e.g. `output fuel_kg = integral(mdot) [kg]`"));

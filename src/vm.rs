@@ -448,11 +448,17 @@ pub fn sind(x: f64) -> f64 {
     let n = (x / 90.0).round();
     let r = x - n * 90.0;
     let rad = std::f64::consts::PI / 180.0 * r;
-    match (n as i64).rem_euclid(4) {
+    let v = match (n as i64).rem_euclid(4) {
         0 => rad.sin(),
         1 => rad.cos(),
         2 => -rad.sin(),
         _ => -rad.cos(),
+    };
+    // sin of a whole half turn is +0, never -0.
+    if v == 0.0 {
+        0.0
+    } else {
+        v
     }
 }
 
@@ -512,6 +518,7 @@ mod tests {
     #[test]
     fn degree_trig_is_exact_at_quarter_turns() {
         assert_eq!(sind(180.0), 0.0);
+        assert!(sind(180.0).is_sign_positive() && sind(-180.0).is_sign_positive() && sind(540.0).is_sign_positive());
         assert_eq!(sind(90.0), 1.0);
         assert_eq!(sind(-90.0), -1.0);
         assert_eq!(cosd(90.0), 0.0);

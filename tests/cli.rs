@@ -251,3 +251,9 @@ fn sweep_parallel_coordinates() {
     }
     assert!(png_size(&std::fs::read(out.join("sweep_parallel.png")).unwrap()).0 >= 1400);
 }
+
+#[test]
+fn the_project_models_folder_named_again_is_not_a_duplicate() {
+    let o = rdaa(&["check", "studies/thesis.rdaa", "--models", "models"]);
+    assert!(o.status.success(), "{}", text(&o));
+}

@@ -103,8 +103,13 @@ fn shards_merge_into_the_single_run_bytes() {
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(read(merged.path().join("points.csv")), read(whole.path().join("points.csv")));
     assert_eq!(read(merged.path().join("ranking.csv")), read(whole.path().join("ranking.csv")));
-    // A missing shard is refused.
+    // A missing shard is refused, and so are shards of different splits.
     let o = rdaa(&["merge", "--out", merged.path().to_str().unwrap(), &paths[0], &paths[1]]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let (h1, q3) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    assert!(sweep("grid", h1.path(), &["--shard", "1/2"]).status.success());
+    assert!(sweep("grid", q3.path(), &["--shard", "3/4"]).status.success());
+    let o = rdaa(&["merge", "--out", merged.path().to_str().unwrap(), h1.path().to_str().unwrap(), q3.path().to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
 

@@ -307,7 +307,10 @@ pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>) -> Result<(u64
         return Err(format!("{} shard folders given, the sweep was split into {n}", ms.len()));
     }
     let mut expect = 0;
-    for (m, d) in &ms {
+    for (i, (m, d)) in ms.iter().enumerate() {
+        if m.shard != Some((i as u64 + 1, n)) {
+            return Err(format!("{} is not shard {}/{n} of this split (it is {:?})", d.display(), i + 1, m.shard));
+        }
         if m.fingerprint != first.fingerprint || m.columns != first.columns || m.limit != first.limit {
             return Err(format!("{} holds a different sweep than {}", d.display(), ms[0].1.display()));
         }
@@ -318,6 +321,10 @@ pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>) -> Result<(u64
             return Err(format!("shards do not cover the points contiguously: {} starts at {}, expected {expect}", d.display(), m.start));
         }
         expect = m.end;
+    }
+    let full = range(first.points_total, first.limit, None).1;
+    if expect != full {
+        return Err(format!("the shards cover points 0..{expect}, the sweep has {full}"));
     }
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {}", out.display(), crate::loader::io_reason(&e)))?;
     let tmp = out.join(format!(".points.csv.tmp-{}", std::process::id()));
