@@ -439,22 +439,19 @@ pub fn bin(f: Bin, x: f64, y: f64) -> f64 {
     }
 }
 
-/// Sine of `x` degrees, reduced by whole quarter turns first so that multiples of 90 are
-/// exact (MATLAB's `sind`).
-pub fn sind(x: f64) -> f64 {
+/// `x` degrees as (quarter turns mod 4, remainder in radians), reducing by whole quarter
+/// turns first so that multiples of 90 degrees are exact (MATLAB's `sind` / `cosd`).
+fn quarter_turns(x: f64) -> Option<(i64, f64)> {
     if !x.is_finite() {
-        return f64::NAN;
+        return None;
     }
     let n = (x / 90.0).round();
     let r = x - n * 90.0;
-    let rad = std::f64::consts::PI / 180.0 * r;
-    let v = match (n as i64).rem_euclid(4) {
-        0 => rad.sin(),
-        1 => rad.cos(),
-        2 => -rad.sin(),
-        _ => -rad.cos(),
-    };
-    // sin of a whole half turn is +0, never -0.
+    Some(((n as i64).rem_euclid(4), std::f64::consts::PI / 180.0 * r))
+}
+
+/// Zeros of sind and cosd are +0, never -0.
+fn positive_zero(v: f64) -> f64 {
     if v == 0.0 {
         0.0
     } else {
@@ -462,26 +459,26 @@ pub fn sind(x: f64) -> f64 {
     }
 }
 
-/// Cosine of `x` degrees, exact at multiples of 90 (MATLAB's `cosd`).
+/// Sine of `x` degrees, exact at multiples of 90.
+pub fn sind(x: f64) -> f64 {
+    let Some((q, rad)) = quarter_turns(x) else { return f64::NAN };
+    positive_zero(match q {
+        0 => rad.sin(),
+        1 => rad.cos(),
+        2 => -rad.sin(),
+        _ => -rad.cos(),
+    })
+}
+
+/// Cosine of `x` degrees, exact at multiples of 90.
 pub fn cosd(x: f64) -> f64 {
-    if !x.is_finite() {
-        return f64::NAN;
-    }
-    let n = (x / 90.0).round();
-    let r = x - n * 90.0;
-    let rad = std::f64::consts::PI / 180.0 * r;
-    let v = match (n as i64).rem_euclid(4) {
+    let Some((q, rad)) = quarter_turns(x) else { return f64::NAN };
+    positive_zero(match q {
         0 => rad.cos(),
         1 => -rad.sin(),
         2 => -rad.cos(),
         _ => rad.sin(),
-    };
-    // cos of +-90 is +0, never -0.
-    if v == 0.0 {
-        0.0
-    } else {
-        v
-    }
+    })
 }
 
 /// Human-readable listing of compiled code (snapshotted, so compiler changes show in review).
