@@ -11,6 +11,26 @@ use crate::diag::{self, Diagnostic};
 use crate::loader::{self, SearchPath, World};
 use crate::study;
 
+/// Writes to standard output; a closed pipe (`rdaa models | head`) ends the program
+/// quietly with success, as it does for any well-behaved command-line tool.
+fn emit(s: &str) {
+    let mut o = std::io::stdout().lock();
+    if let Err(e) = o.write_all(s.as_bytes()).and_then(|_| o.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to standard output: {e}");
+        std::process::exit(EXIT_IO as i32);
+    }
+}
+
+macro_rules! out {
+    ($($t:tt)*) => { emit(&format!($($t)*)) };
+}
+macro_rules! outln {
+    ($($t:tt)*) => { emit(&format!("{}\n", format_args!($($t)*))) };
+}
+
 /// Exit codes: 0 ok, 1 the study has errors, 2 usage, I/O or internal error.
 pub const EXIT_OK: u8 = 0;
 pub const EXIT_STUDY: u8 = 1;
@@ -312,7 +332,7 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
     } else if !deps.is_empty() {
         out.push_str("  (list them with --departures)\n");
     }
-    print!("{out}");
+    out!("{out}");
     EXIT_OK
 }
 
@@ -361,7 +381,7 @@ fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: b
             Ok(paths) => {
                 if !quiet {
                     for p in paths {
-                        println!("wrote {}", p.display());
+                        outln!("wrote {}", p.display());
                     }
                 }
             }
@@ -384,7 +404,7 @@ fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> u8 {
         s.push_str(&crate::plan::dot(&gr.name, &gr.nodes, &[], &gr.sinks));
     }
     s.push_str("}\n");
-    print!("{s}");
+    out!("{s}");
     EXIT_OK
 }
 
@@ -424,7 +444,7 @@ fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
         }
         out.push('\n');
     }
-    print!("{out}");
+    out!("{out}");
     code
 }
 
@@ -436,7 +456,7 @@ fn cmd_units() -> u8 {
     out.push_str("\nprefixes: Y Z E P T G M k h da d c m µ (or u) n p f\nfunctions: ");
     out.push_str(&crate::compile::builtin_names().join(", "));
     out.push('\n');
-    print!("{out}");
+    out!("{out}");
     EXIT_OK
 }
 
@@ -446,7 +466,7 @@ fn cmd_disasm(g: &Global, file: &Path, which: Option<&str>) -> u8 {
         Err(code) => return code,
     };
     for p in &st.programs {
-        println!("## pipeline {} / geometry {}\n{}", p.pipeline, p.geometry, p.disassemble());
+        outln!("## pipeline {} / geometry {}\n{}", p.pipeline, p.geometry, p.disassemble());
     }
     EXIT_OK
 }
@@ -461,14 +481,14 @@ fn cmd_compare(dir: &Path, json: bool) -> u8 {
     };
     if json {
         match serde_json::to_string_pretty(&report) {
-            Ok(s) => println!("{s}"),
+            Ok(s) => outln!("{s}"),
             Err(e) => {
                 eprintln!("error: {e}");
                 return EXIT_IO;
             }
         }
     } else {
-        print!("{}", crate::thesis::render(&report));
+        out!("{}", crate::thesis::render(&report));
     }
     if report.surprises().is_empty() {
         EXIT_OK
@@ -548,7 +568,7 @@ fn cmd_sweep(g: &Global, file: &Path, out: &Path, limit: Option<u64>, shard: Opt
 fn cmd_merge(out: &Path, shards: &[PathBuf], rank: Option<usize>) -> u8 {
     match crate::sweep::merge(shards, out, rank) {
         Ok((rows, feasible)) => {
-            println!("merged {} shards: {rows} points ({feasible} feasible) into {}", shards.len(), out.join("points.csv").display());
+            outln!("merged {} shards: {rows} points ({feasible} feasible) into {}", shards.len(), out.join("points.csv").display());
             EXIT_OK
         }
         Err(msg) => {
@@ -591,7 +611,7 @@ fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
     match res {
         Ok(paths) => {
             for p in paths {
-                println!("wrote {}", p.display());
+                outln!("wrote {}", p.display());
             }
             EXIT_OK
         }
