@@ -261,8 +261,11 @@ fn the_project_models_folder_named_again_is_not_a_duplicate() {
 #[test]
 fn a_closed_pipe_is_not_an_error() {
     use std::io::Read;
+    let d = tempfile::tempdir().unwrap();
+    assert!(rdaa(&["run", "studies/thesis.rdaa", "-q", "--out", d.path().to_str().unwrap()]).status.success());
+    // `compare --json` writes ~100 kB, more than a pipe holds, so the write really hits EPIPE.
     let mut child = Command::new(env!("CARGO_BIN_EXE_rdaa"))
-        .args(["run", "studies/thesis.rdaa"])
+        .args(["compare", "--json", d.path().to_str().unwrap()])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
