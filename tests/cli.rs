@@ -278,3 +278,20 @@ fn a_closed_pipe_is_not_an_error() {
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(out.status.code(), Some(0), "{err}");
 }
+
+/// The UAV Challenge study answers its question: one design runs out of energy, the other
+/// lands with a reserve.
+#[test]
+fn uav_challenge_study_tells_which_design_meets_the_mission() {
+    let d = tempfile::tempdir().unwrap();
+    let o = rdaa(&["run", "studies/uav_challenge.rdaa", "-q", "--out", d.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let m = std::fs::read_to_string(d.path().join("missions.csv")).unwrap();
+    let head: Vec<&str> = m.lines().next().unwrap().split(',').collect();
+    let ri = head.iter().position(|c| *c == "reserve_pct").unwrap();
+    let reserve = |geo: &str| -> f64 {
+        m.lines().find(|l| l.split(',').nth(1) == Some(geo)).unwrap().split(',').nth(ri).unwrap().parse().unwrap()
+    };
+    assert!(reserve("heli_small") < 0.0, "the small battery runs out");
+    assert!(reserve("heli_long") > 10.0, "the long rotor lands with a reserve");
+}
