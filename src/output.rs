@@ -260,10 +260,10 @@ pub fn summary(study: &Study, results: &[CaseResult]) -> String {
         let max_legs = idx.iter().map(|i| study.missions[study.cases[*i].mission].legs.len()).max().unwrap_or(0);
         for (oi, o) in p.outputs.iter().enumerate() {
             out.push_str(&format!("\n{case} / {geo}: {} [{}]\n", o.name, o.unit));
-            let w = 12;
+            let w = idx.iter().map(|i| study.missions[study.cases[*i].mission].name.chars().count() + 2).max().unwrap_or(0).max(12);
             out.push_str(&format!("{:<7}", "leg"));
             for i in &idx {
-                out.push_str(&format!("{:>w$}", trunc(&study.missions[study.cases[*i].mission].name, w - 1)));
+                out.push_str(&format!("{:>w$}", study.missions[study.cases[*i].mission].name));
             }
             out.push('\n');
             for l in 0..max_legs {
@@ -282,10 +282,6 @@ pub fn summary(study: &Study, results: &[CaseResult]) -> String {
         }
     }
     out
-}
-
-fn trunc(s: &str, n: usize) -> String {
-    s.chars().take(n).collect()
 }
 
 /// Five significant figures, as the thesis prints.
