@@ -133,7 +133,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
         .filter(|(i, o)| matches!(tracks[*i], Track::Deferred) && o.reduction == Reduction::First)
         .map(|(i, o)| (i, o.slot))
         .collect();
-    let rates: Vec<(usize, usize)> = p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize))).collect();
+    let rates: Vec<(usize, usize, bool)> = p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
     let mut incr = vec![0.0; rates.len()];
     let nout = p.outputs.len();
     let mut mission_acc = vec![Acc::EMPTY; nout];
@@ -161,10 +161,10 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
             }
             // Euler: every rate is read before any state changes (a rate may be another
             // state's slot).
-            for (k, &(_, r)) in rates.iter().enumerate() {
-                incr[k] = slots[r] * h;
+            for (k, &(_, r, neg)) in rates.iter().enumerate() {
+                incr[k] = if neg { -(slots[r] * h) } else { slots[r] * h };
             }
-            for (k, &(s, _)) in rates.iter().enumerate() {
+            for (k, &(s, _, _)) in rates.iter().enumerate() {
                 slots[s] += incr[k];
             }
         }
@@ -220,7 +220,7 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
     }
     let is_state = |slot: u32| p.states.iter().any(|s| s.slot == slot);
     let nout = p.outputs.len();
-    let rates: Vec<(usize, usize)> = p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize))).collect();
+    let rates: Vec<(usize, usize, bool)> = p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
     let mut incr = vec![[0.0; LANES]; rates.len()];
     let mut acc = vec![[Acc::EMPTY; LANES]; nout];
     let every: Vec<(usize, u32, Reduction)> = p
@@ -254,13 +254,13 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
                     acc[i][l].push(v[l], h, red);
                 }
             }
-            for (k, &(_, r)) in rates.iter().enumerate() {
+            for (k, &(_, r, neg)) in rates.iter().enumerate() {
                 let v = slots[r];
                 for l in 0..LANES {
-                    incr[k][l] = v[l] * h;
+                    incr[k][l] = if neg { -(v[l] * h) } else { v[l] * h };
                 }
             }
-            for (k, &(s, _)) in rates.iter().enumerate() {
+            for (k, &(s, _, _)) in rates.iter().enumerate() {
                 for l in 0..LANES {
                     slots[s][l] += incr[k][l];
                 }

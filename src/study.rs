@@ -12,7 +12,7 @@ use crate::loader::{Sourced, World};
 use crate::plan;
 use crate::syntax::ast::{self, Expr, ExprKind, LegKind, ModelMember, PipelineMember, Reduction};
 use crate::units::{Dim, Ratio};
-use crate::vm::Code;
+use crate::vm::{Code, Op};
 
 // ---------------------------------------------------------------- legs
 
@@ -537,6 +537,9 @@ pub struct StateSpec {
     pub slot: u32,
     pub init: u32,
     pub rate: Option<u32>,
+    /// The rate is minus the value in `rate` (a final negation folded into the update:
+    /// `s + (-x)*h` and `s - x*h` are the same bits).
+    pub negate: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -723,7 +726,7 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
             scope.poisoned.remove(&name.name);
             scope.locals.insert(name.name.clone(), v);
             state_group.insert(name.name.clone(), v);
-            states.push((StateSpec { name: name.name.clone(), slot, init: init_slot, rate: None }, u.dim, name.span));
+            states.push((StateSpec { name: name.name.clone(), slot, init: init_slot, rate: None, negate: false }, u.dim, name.span));
         }
     }
     scope.groups.insert("state".into(), state_group);
@@ -948,7 +951,22 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
     if !b.diags.is_empty() {
         return Compiled { program: None, diags: b.diags, departures: b.departures, graph: Some(graph) };
     }
-    let [design_code, leg_code, step_code] = std::mem::take(&mut b.code);
+    let [design_code, leg_code, mut step_code] = std::mem::take(&mut b.code);
+    // A per-step rate `r = -x` read by nothing else becomes "state -= x h": one op fewer on
+    // the step's critical path, same bits.
+    for (st, _, _) in states.iter_mut() {
+        let Some(r) = st.rate else { continue };
+        let readers = |code: &[Op]| code.iter().flat_map(crate::vm::reads).filter(|x| *x == r).count();
+        let elsewhere = readers(&design_code) + readers(&leg_code) + readers(&step_code) + outputs.iter().filter(|o| o.slot == r).count();
+        if let Some(pos) = step_code.iter().position(|op| matches!(op, Op::Un(crate::vm::Un::Neg, d, _) if *d == r)) {
+            if elsewhere == 0 {
+                if let Op::Un(_, _, x) = step_code.remove(pos) {
+                    st.rate = Some(x);
+                    st.negate = true;
+                }
+            }
+        }
+    }
     // Slots read outside a code list (by another list, outputs, rates, states) stay stored.
     let mut outside = HashMap::<u32, usize>::new();
     for o in &outputs {

@@ -74,6 +74,8 @@ pub enum Op {
     /// `v = v k c` (or `c k v`), then `d = v`; the intermediates are never stored (each
     /// was read by the next link only). (k, d, a, b, first link, number of links)
     Chain(Arith, u32, u32, u32, u32, u16),
+    /// A comparison read only by the select after it, fused: `d = if x f y then t else e`.
+    CmpSelect(Bin, u32, u32, u32, u32, u32),
 }
 
 impl Op {
@@ -94,6 +96,7 @@ impl Op {
             Op::Select(d, c, t, e) => d.max(c).max(t).max(e),
             Op::Atmo(d, _, _, h) => d.max(h),
             Op::Chain(_, d, a, b, _, _) => d.max(a).max(b),
+            Op::CmpSelect(_, d, x, y, t, e) => d.max(x).max(y).max(t).max(e),
         }
     }
 }
@@ -113,6 +116,10 @@ pub enum Arith {
     Sub,
     Mul,
     Div,
+    /// `v * v` (only as a chain link; its operand is ignored).
+    Square,
+    /// `sqrt(v)` (only as a chain link; its operand is ignored).
+    Sqrt,
 }
 
 #[inline(always)]
@@ -122,6 +129,8 @@ pub fn arith(k: Arith, x: f64, y: f64) -> f64 {
         Arith::Sub => x - y,
         Arith::Mul => x * y,
         Arith::Div => x / y,
+        Arith::Square => x * x,
+        Arith::Sqrt => x.sqrt(),
     }
 }
 
@@ -143,6 +152,7 @@ pub fn reads(op: &Op) -> Vec<u32> {
         Op::Select(_, c, t, e) => vec![c, t, e],
         Op::Atmo(_, _, _, h) => vec![h],
         Op::Chain(_, _, a, b, _, _) => vec![a, b],
+        Op::CmpSelect(_, _, x, y, t, e) => vec![x, y, t, e],
     }
 }
 
@@ -158,11 +168,20 @@ pub fn fuse(ops: Vec<Op>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
             *count.entry(r).or_default() += 1;
         }
     }
-    let single = |t: u32| count.get(&t).copied().unwrap_or(0) == 1 && reads_elsewhere(t) == 0;
+    // t is read only by the next op (twice if that op squares it) and nowhere else.
+    let single = |t: u32| matches!(count.get(&t).copied().unwrap_or(0), 1 | 2) && reads_elsewhere(t) == 0;
     let mut out = Vec::with_capacity(ops.len());
     let mut links: Vec<Link> = Vec::new();
     let mut i = 0;
     while i < ops.len() {
+        if let (Op::Bin(f, c, x, y), Some(Op::Select(d, c2, t, e))) = (ops[i], ops.get(i + 1).copied()) {
+            let compare = matches!(f, Bin::Lt | Bin::Le | Bin::Gt | Bin::Ge | Bin::Eq | Bin::Ne);
+            if compare && c2 == c && t != c && e != c && count.get(&c).copied() == Some(1) && reads_elsewhere(c) == 0 {
+                out.push(Op::CmpSelect(f, d, x, y, t, e));
+                i += 2;
+                continue;
+            }
+        }
         let Some((k0, mut t, a, b)) = as_arith(&ops[i]) else {
             out.push(ops[i]);
             i += 1;
@@ -171,8 +190,27 @@ pub fn fuse(ops: Vec<Op>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
         let start = links.len();
         let mut j = i + 1;
         while j < ops.len() && single(t) {
+            if let Op::Un(Un::Sqrt, d, x) = ops[j] {
+                if x != t || count.get(&t).copied() != Some(1) {
+                    break;
+                }
+                links.push(Link { k: Arith::Sqrt, left: true, c: t });
+                t = d;
+                j += 1;
+                continue;
+            }
             let Some((k, d, x, y)) = as_arith(&ops[j]) else { break };
-            if (x == t) == (y == t) {
+            if k == Arith::Mul && x == t && y == t {
+                // A square reads t twice; those must be all of its reads.
+                if count.get(&t).copied() != Some(2) {
+                    break;
+                }
+                links.push(Link { k: Arith::Square, left: true, c: t });
+                t = d;
+                j += 1;
+                continue;
+            }
+            if (x == t) == (y == t) || count.get(&t).copied() != Some(1) {
                 break;
             }
             let (left, c) = if x == t { (true, y) } else { (false, x) };
@@ -248,6 +286,18 @@ impl Code {
                 Op::Bin(f, d, a, b) => set(d, bin(f, get(a), get(b))),
                 Op::Select(d, c, t, e) => set(d, if get(c) != 0.0 { get(t) } else { get(e) }),
                 Op::Atmo(d, atm, q, h) => set(d, atmospheres[atm as usize].eval(q as usize, get(h))),
+                Op::CmpSelect(f, d, x, y, t, e) => {
+                    let (x, y) = (get(x), get(y));
+                    let cond = match f {
+                        Bin::Lt => x < y,
+                        Bin::Le => x <= y,
+                        Bin::Gt => x > y,
+                        Bin::Ge => x >= y,
+                        Bin::Eq => x == y,
+                        _ => x != y,
+                    };
+                    set(d, if cond { get(t) } else { get(e) })
+                }
                 Op::Chain(k, d, a, b, start, n) => {
                     let mut v = arith(k, get(a), get(b));
                     // SAFETY of the indexing: checked in `with_links`.
@@ -323,6 +373,10 @@ impl Code {
                 Op::Atmo(d, atm, q, h) => {
                     let x = get(h);
                     lanes!(d, l, atmospheres[atm as usize].eval(q as usize, x[l]))
+                }
+                Op::CmpSelect(f, d, x, y, t, e) => {
+                    let (x, y, t, e) = (get(x), get(y), get(t), get(e));
+                    lanes!(d, l, if bin(f, x[l], y[l]) != 0.0 { t[l] } else { e[l] })
                 }
                 Op::Chain(k, d, a, b, start, n) => {
                     // Lanes normally run unfused code (see `Program::lane_code`); this is
@@ -494,10 +548,15 @@ pub fn disassemble(code: &Code, name: &dyn Fn(u32) -> String) -> String {
             Op::Un(f, d, a) => format!("{} = {:?} {}", name(d), f, name(a)),
             Op::Select(d, c, t, e) => format!("{} = if {} then {} else {}", name(d), name(c), name(t), name(e)),
             Op::Atmo(d, atm, q, h) => format!("{} = atmosphere#{atm}.q{q}({})", name(d), name(h)),
+            Op::CmpSelect(f, d, x, y, t, e) => format!("{} = if {:?} {} {} then {} else {}", name(d), f, name(x), name(y), name(t), name(e)),
             Op::Chain(k, d, a, b, start, n) => {
                 let mut e = format!("{:?} {} {}", k, name(a), name(b));
                 for l in &code.links()[start as usize..start as usize + n as usize] {
-                    e = if l.left { format!("{:?} ({e}) {}", l.k, name(l.c)) } else { format!("{:?} {} ({e})", l.k, name(l.c)) };
+                    e = match (l.k, l.left) {
+                        (Arith::Square | Arith::Sqrt, _) => format!("{:?} ({e})", l.k),
+                        (_, true) => format!("{:?} ({e}) {}", l.k, name(l.c)),
+                        (_, false) => format!("{:?} {} ({e})", l.k, name(l.c)),
+                    };
                 }
                 format!("{} = {e}", name(d))
             }
