@@ -333,60 +333,12 @@ impl Loader<'_> {
                 }
                 self.world.models.insert(key, Sourced { item: m, file: fid });
             }
-            ast::Item::Geometry(g) => {
-                let dup = self.world.geometry(&g.name.name).map(|p| p.item.name.span);
-                self.dup_or_push(dup, &g.name, "geometry");
-                if dup.is_none() {
-                    self.world.geometries.push(Sourced { item: g, file: fid });
-                }
-            }
-            ast::Item::Mission(m) => {
-                let dup = self.world.mission(&m.name.name).map(|p| p.item.name.span);
-                self.dup_or_push(dup, &m.name, "mission");
-                if dup.is_none() {
-                    self.world.missions.push(Sourced { item: m, file: fid });
-                }
-            }
-            ast::Item::Atmosphere(a) => {
-                let dup = self.world.atmosphere(&a.name.name).map(|p| p.item.name.span);
-                self.dup_or_push(dup, &a.name, "atmosphere");
-                if dup.is_none() {
-                    self.world.atmospheres.push(Sourced { item: a, file: fid });
-                }
-            }
-            ast::Item::Pipeline(p) => {
-                let dup = self.world.pipeline(&p.name.name).map(|p| p.item.name.span);
-                self.dup_or_push(dup, &p.name, "pipeline");
-                if dup.is_none() {
-                    self.world.pipelines.push(Sourced { item: p, file: fid });
-                }
-            }
-            ast::Item::Sweep(s) => {
-                let dup = self.world.sweeps.iter().find(|x| x.item.name.name == s.name.name).map(|p| p.item.name.span);
-                self.dup_or_push(dup, &s.name, "sweep");
-                if dup.is_none() {
-                    self.world.sweeps.push(Sourced { item: s, file: fid });
-                }
-            }
-            ast::Item::Study(s) => {
-                let dup = self.world.studies.iter().find(|x| x.item.name.name == s.name.name).map(|p| p.item.name.span);
-                self.dup_or_push(dup, &s.name, "study");
-                if dup.is_none() {
-                    self.world.studies.push(Sourced { item: s, file: fid });
-                }
-            }
-        }
-    }
-
-    fn dup_or_push(&mut self, prev: Option<Span>, name: &ast::Ident, what: &str) {
-        if let Some(prev) = prev {
-            self.errors.push(
-                Diagnostic::error("E0203", format!("{what} `{}` is defined twice", name.name))
-                    .at(name.span)
-                    .label("second definition")
-                    .note(prev, "first definition")
-                    .hint("names of geometries, missions, atmospheres, pipelines and studies must be unique across all imported files"),
-            );
+            ast::Item::Geometry(g) => push_unique(&mut self.world.geometries, g, |x| &x.name, "geometry", fid, &mut self.errors),
+            ast::Item::Mission(m) => push_unique(&mut self.world.missions, m, |x| &x.name, "mission", fid, &mut self.errors),
+            ast::Item::Atmosphere(x) => push_unique(&mut self.world.atmospheres, x, |x| &x.name, "atmosphere", fid, &mut self.errors),
+            ast::Item::Pipeline(x) => push_unique(&mut self.world.pipelines, x, |x| &x.name, "pipeline", fid, &mut self.errors),
+            ast::Item::Sweep(x) => push_unique(&mut self.world.sweeps, x, |x| &x.name, "sweep", fid, &mut self.errors),
+            ast::Item::Study(x) => push_unique(&mut self.world.studies, x, |x| &x.name, "study", fid, &mut self.errors),
         }
     }
 
@@ -478,6 +430,22 @@ impl Loader<'_> {
             self.errors.push(at(d));
         }
     }
+}
+
+/// Adds a named item, or reports a second definition of its name (both places shown).
+fn push_unique<T>(list: &mut Vec<Sourced<T>>, item: T, name: fn(&T) -> &ast::Ident, what: &str, file: FileId, errors: &mut Vec<Diagnostic>) {
+    if let Some(prev) = list.iter().find(|p| name(&p.item).name == name(&item).name) {
+        let n = name(&item);
+        errors.push(
+            Diagnostic::error("E0203", format!("{what} `{}` is defined twice", n.name))
+                .at(n.span)
+                .label("second definition")
+                .note(name(&prev.item).span, "first definition")
+                .hint("names of geometries, missions, atmospheres, pipelines, studies and sweeps must be unique across all imported files"),
+        );
+        return;
+    }
+    list.push(Sourced { item, file });
 }
 
 /// A path as the user would like to read it: relative to the current folder when inside it.

@@ -114,7 +114,6 @@ fn resume_point(path: &Path, head: &str, start: u64) -> Result<u64, String> {
     // Count rows and check the last index.
     f.seek(SeekFrom::Start(0)).map_err(|e| e.to_string())?;
     let mut rows = 0u64;
-    let mut last_index = None;
     for (i, l) in BufReader::new(&mut f).lines().enumerate() {
         let l = l.map_err(|e| e.to_string())?;
         if i == 0 {
@@ -124,10 +123,8 @@ fn resume_point(path: &Path, head: &str, start: u64) -> Result<u64, String> {
         if idx != start + rows {
             return Err(format!("{}: row {} is point {idx}, expected {}; the file is not a clean prefix", path.display(), i + 1, start + rows));
         }
-        last_index = Some(idx);
         rows += 1;
     }
-    let _ = last_index;
     Ok(rows)
 }
 

@@ -638,8 +638,8 @@ impl Lower {
             Rule::unit_expr => {
                 let mut it = p.into_inner();
                 let mut acc = self.unit_expr(it.next().unwrap());
-                while let Some(op) = it.next() {
-                    let _ = op; // unit_div
+                // unit_product (unit_div unit_product)*
+                while it.next().is_some() {
                     let rhs = self.unit_expr(it.next().unwrap());
                     let s = acc.span.to(rhs.span);
                     acc = UnitExpr { kind: UnitKind::Div(Box::new(acc), Box::new(rhs)), span: s };
