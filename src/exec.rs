@@ -135,6 +135,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
         .collect();
     let rates: Vec<(usize, usize, bool)> = p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
     let mut incr = vec![0.0; rates.len()];
+    let rates_read_states = rates.iter().any(|&(_, r, _)| is_state(r as u32));
     let nout = p.outputs.len();
     let mut mission_acc = vec![Acc::EMPTY; nout];
     let mut legs = Vec::with_capacity(m.legs.len());
@@ -160,12 +161,19 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
                 mission_acc[i].push(v, h, red);
             }
             // Euler: every rate is read before any state changes (a rate may be another
-            // state's slot).
-            for (k, &(_, r, neg)) in rates.iter().enumerate() {
-                incr[k] = if neg { -(slots[r] * h) } else { slots[r] * h };
-            }
-            for (k, &(s, _, _)) in rates.iter().enumerate() {
-                slots[s] += incr[k];
+            // state's slot); when none is, the states update in place, without the
+            // round trip through `incr` on the critical path.
+            if rates_read_states {
+                for (k, &(_, r, neg)) in rates.iter().enumerate() {
+                    incr[k] = if neg { -(slots[r] * h) } else { slots[r] * h };
+                }
+                for (k, &(s, _, _)) in rates.iter().enumerate() {
+                    slots[s] += incr[k];
+                }
+            } else {
+                for &(s, r, neg) in &rates {
+                    slots[s] += if neg { -(slots[r] * h) } else { slots[r] * h };
+                }
             }
         }
         total_steps += n;

@@ -591,7 +591,7 @@ impl Program {
             }
         };
         format!(
-            "# design ({} ops)\n{}# leg ({} ops)\n{}# step ({} ops)\n{}",
+            "# design ({} instructions)\n{}# leg ({} instructions)\n{}# step ({} instructions)\n{}",
             self.design_code.len(),
             crate::vm::disassemble(&self.design_code, &name),
             self.leg_code.len(),

@@ -56,8 +56,10 @@ pub enum Bin {
     Or,
 }
 
-/// One instruction (16 bytes). The four arithmetic operators have their own variants so the
-/// dispatch is one `match`, not two.
+/// One instruction. Every op writes one slot, and the value it writes also stays in a
+/// register, `r`, for the op after it: the `…R…` variants read `r` instead of reloading the
+/// slot just written, which takes a store-to-load round trip off the critical path (see
+/// [`fuse`]). Each arithmetic form has its own variant so the dispatch is one `match`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Op {
     Add(u32, u32, u32),
@@ -70,12 +72,28 @@ pub enum Op {
     Select(u32, u32, u32, u32),
     /// dst, atmosphere index, quantity index, altitude slot.
     Atmo(u32, u16, u16, u32),
-    /// A chain of arithmetic ops fused by [`fuse`]: `v = a k b`, then each link
-    /// `v = v k c` (or `c k v`), then `d = v`; the intermediates are never stored (each
-    /// was read by the next link only). (k, d, a, b, first link, number of links)
-    Chain(Arith, u32, u32, u32, u32, u16),
     /// A comparison read only by the select after it, fused: `d = if x f y then t else e`.
     CmpSelect(Bin, u32, u32, u32, u32, u32),
+    /// `d = r + c`: (d, c). IEEE addition and multiplication commute exactly (NaN payloads
+    /// are unspecified anyway, and LLVM commutes them too), so one form serves both orders.
+    AddR(u32, u32),
+    /// `d = r * c`.
+    MulR(u32, u32),
+    /// `d = r - c`.
+    SubRC(u32, u32),
+    /// `d = c - r`.
+    SubCR(u32, u32),
+    /// `d = r / c`.
+    DivRC(u32, u32),
+    /// `d = c / r`.
+    DivCR(u32, u32),
+    /// `d = r * r`.
+    SquareR(u32),
+    /// `d = sqrt(r)`.
+    SqrtR(u32),
+    /// `d = if r f y then (r or o) else (o or r)`: (f, d, y, o, r_then). With `r_then` the
+    /// then-branch is `r` and the else-branch slot `o`; without, the other way round.
+    CmpSelectR(Bin, u32, u32, u32, bool),
 }
 
 impl Op {
@@ -89,146 +107,151 @@ impl Op {
             _ => Op::Bin(f, d, a, b),
         }
     }
-    fn max_slot(&self) -> u32 {
+    /// The slot the op writes.
+    pub fn dst(&self) -> u32 {
         match *self {
-            Op::Add(d, a, b) | Op::Sub(d, a, b) | Op::Mul(d, a, b) | Op::Div(d, a, b) | Op::Bin(_, d, a, b) => d.max(a).max(b),
-            Op::Un(_, d, a) => d.max(a),
-            Op::Select(d, c, t, e) => d.max(c).max(t).max(e),
-            Op::Atmo(d, _, _, h) => d.max(h),
-            Op::Chain(_, d, a, b, _, _) => d.max(a).max(b),
-            Op::CmpSelect(_, d, x, y, t, e) => d.max(x).max(y).max(t).max(e),
+            Op::Add(d, ..) | Op::Sub(d, ..) | Op::Mul(d, ..) | Op::Div(d, ..) | Op::Un(_, d, _) | Op::Bin(_, d, ..) => d,
+            Op::Select(d, ..) | Op::Atmo(d, ..) | Op::CmpSelect(_, d, ..) | Op::CmpSelectR(_, d, ..) => d,
+            Op::AddR(d, _) | Op::MulR(d, _) | Op::SubRC(d, _) | Op::SubCR(d, _) | Op::DivRC(d, _) | Op::DivCR(d, _) => d,
+            Op::SquareR(d) | Op::SqrtR(d) => d,
         }
     }
-}
-
-/// One link of a fused chain: `v = v k c` when `left`, else `v = c k v`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Link {
-    pub k: Arith,
-    pub left: bool,
-    pub c: u32,
-}
-
-/// The four arithmetic operators, for fused ops.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Arith {
-    Add,
-    Sub,
-    Mul,
-    Div,
-    /// `v * v` (only as a chain link; its operand is ignored).
-    Square,
-    /// `sqrt(v)` (only as a chain link; its operand is ignored).
-    Sqrt,
+    fn max_slot(&self) -> u32 {
+        reads(self).into_iter().fold(self.dst(), u32::max)
+    }
 }
 
 #[inline(always)]
-pub fn arith(k: Arith, x: f64, y: f64) -> f64 {
-    match k {
-        Arith::Add => x + y,
-        Arith::Sub => x - y,
-        Arith::Mul => x * y,
-        Arith::Div => x / y,
-        Arith::Square => x * x,
-        Arith::Sqrt => x.sqrt(),
+fn compare(f: Bin, x: f64, y: f64) -> bool {
+    match f {
+        Bin::Lt => x < y,
+        Bin::Le => x <= y,
+        Bin::Gt => x > y,
+        Bin::Ge => x >= y,
+        Bin::Eq => x == y,
+        _ => x != y,
     }
 }
 
-fn as_arith(op: &Op) -> Option<(Arith, u32, u32, u32)> {
-    match *op {
-        Op::Add(d, a, b) => Some((Arith::Add, d, a, b)),
-        Op::Sub(d, a, b) => Some((Arith::Sub, d, a, b)),
-        Op::Mul(d, a, b) => Some((Arith::Mul, d, a, b)),
-        Op::Div(d, a, b) => Some((Arith::Div, d, a, b)),
-        _ => None,
-    }
+fn is_compare(f: Bin) -> bool {
+    matches!(f, Bin::Lt | Bin::Le | Bin::Gt | Bin::Ge | Bin::Eq | Bin::Ne)
 }
 
-/// The slots an op reads (for an unfused op; chains are built after this is needed).
+/// The slots an op reads (the register `r` is not a slot).
 pub fn reads(op: &Op) -> Vec<u32> {
     match *op {
         Op::Add(_, a, b) | Op::Sub(_, a, b) | Op::Mul(_, a, b) | Op::Div(_, a, b) | Op::Bin(_, _, a, b) => vec![a, b],
         Op::Un(_, _, a) => vec![a],
         Op::Select(_, c, t, e) => vec![c, t, e],
         Op::Atmo(_, _, _, h) => vec![h],
-        Op::Chain(_, _, a, b, _, _) => vec![a, b],
         Op::CmpSelect(_, _, x, y, t, e) => vec![x, y, t, e],
+        Op::AddR(_, c) | Op::MulR(_, c) | Op::SubRC(_, c) | Op::SubCR(_, c) | Op::DivRC(_, c) | Op::DivCR(_, c) => vec![c],
+        Op::SquareR(_) | Op::SqrtR(_) => vec![],
+        Op::CmpSelectR(_, _, y, o, _) => vec![y, o],
     }
 }
 
-/// Peephole fusion: a run of arithmetic ops in which each result is read exactly once, by
-/// the very next op, becomes one chain, so the intermediates stay in a register instead of
-/// a store and a load on the critical path. Same operations in the same order, so the
-/// results are bit-identical. `reads_elsewhere(slot)` counts the slot's reads outside `ops`
-/// (other code, outputs, rates, states); such slots are never fused away.
+/// `op` reading slot `t`, the result of the op before it, from the register where it can.
+fn read_register(op: Op, t: u32) -> Op {
+    match op {
+        Op::Mul(d, x, y) if x == t && y == t => Op::SquareR(d),
+        Op::Add(d, x, c) if x == t => Op::AddR(d, c),
+        Op::Add(d, c, y) if y == t => Op::AddR(d, c),
+        Op::Sub(d, x, c) if x == t => Op::SubRC(d, c),
+        Op::Sub(d, c, y) if y == t => Op::SubCR(d, c),
+        Op::Mul(d, x, c) if x == t => Op::MulR(d, c),
+        Op::Mul(d, c, y) if y == t => Op::MulR(d, c),
+        Op::Div(d, x, c) if x == t => Op::DivRC(d, c),
+        Op::Div(d, c, y) if y == t => Op::DivCR(d, c),
+        Op::Un(Un::Sqrt, d, x) if x == t => Op::SqrtR(d),
+        Op::CmpSelect(f, d, x, y, th, el) if x == t && y != t && (th == t) != (el == t) => {
+            let r_then = th == t;
+            Op::CmpSelectR(f, d, y, if r_then { el } else { th }, r_then)
+        }
+        op => op,
+    }
+}
+
+/// Reorders pure ops so that as many as possible read the result of the op just before
+/// them (which [`fuse`] then passes in the register): a list schedule that, among the ops
+/// whose inputs are ready, takes the first reader of the last result, else the first in
+/// the original order. Every op still runs after the ops it reads, so the values (and
+/// bits) are unchanged. A list that is not in single-assignment form is left as it is.
+fn schedule(ops: Vec<Op>) -> Vec<Op> {
+    let mut writer = std::collections::HashMap::<u32, usize>::new();
+    for (i, op) in ops.iter().enumerate() {
+        if writer.insert(op.dst(), i).is_some() {
+            return ops;
+        }
+    }
+    let mut waits = vec![0usize; ops.len()];
+    let mut users: Vec<Vec<usize>> = vec![Vec::new(); ops.len()];
+    for (j, op) in ops.iter().enumerate() {
+        let mut producers: Vec<usize> = reads(op).into_iter().filter_map(|r| writer.get(&r).copied()).collect();
+        producers.sort_unstable();
+        producers.dedup();
+        for i in producers {
+            if i >= j {
+                // Reads a value from the previous run of the list: order matters.
+                return ops;
+            }
+            waits[j] += 1;
+            users[i].push(j);
+        }
+    }
+    let mut ready: std::collections::BTreeSet<usize> = (0..ops.len()).filter(|&j| waits[j] == 0).collect();
+    let mut out = Vec::with_capacity(ops.len());
+    let mut last: Option<usize> = None;
+    while let Some(&first) = ready.first() {
+        let pick = last.and_then(|i| users[i].iter().copied().filter(|u| ready.contains(u)).min()).unwrap_or(first);
+        ready.remove(&pick);
+        out.push(ops[pick]);
+        for &u in &users[pick] {
+            waits[u] -= 1;
+            if waits[u] == 0 {
+                ready.insert(u);
+            }
+        }
+        last = Some(pick);
+    }
+    out
+}
+
+/// Peephole fusion, bit-identical by construction (the same operations on the same
+/// operands; every result is still stored; NaN payloads aside, which IEEE leaves open):
+/// - a comparison read only by the select right after it becomes one `CmpSelect`;
+/// - the ops are reordered by [`schedule`] so that, where the data flow allows, each reads
+///   the result of the op just before it, and takes it from the register.
+///
+/// `reads_elsewhere(slot)` counts the slot's reads outside `ops` (other code, outputs,
+/// rates, states): a comparison read there keeps its own op.
 pub fn fuse(ops: Vec<Op>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
     let mut count = std::collections::HashMap::<u32, usize>::new();
-    for op in &ops {
-        for r in reads(op) {
-            *count.entry(r).or_default() += 1;
-        }
+    for r in ops.iter().flat_map(reads) {
+        *count.entry(r).or_default() += 1;
     }
-    // t is read only by the next op (twice if that op squares it) and nowhere else.
-    let single = |t: u32| matches!(count.get(&t).copied().unwrap_or(0), 1 | 2) && reads_elsewhere(t) == 0;
-    let mut out = Vec::with_capacity(ops.len());
-    let mut links: Vec<Link> = Vec::new();
+    let mut paired: Vec<Op> = Vec::with_capacity(ops.len());
     let mut i = 0;
     while i < ops.len() {
-        if let (Op::Bin(f, c, x, y), Some(Op::Select(d, c2, t, e))) = (ops[i], ops.get(i + 1).copied()) {
-            let compare = matches!(f, Bin::Lt | Bin::Le | Bin::Gt | Bin::Ge | Bin::Eq | Bin::Ne);
-            if compare && c2 == c && t != c && e != c && count.get(&c).copied() == Some(1) && reads_elsewhere(c) == 0 {
-                out.push(Op::CmpSelect(f, d, x, y, t, e));
-                i += 2;
-                continue;
+        let mut op = ops[i];
+        i += 1;
+        if let (Op::Bin(f, c, x, y), Some(Op::Select(d, c2, t, e))) = (op, ops.get(i).copied()) {
+            if is_compare(f) && c2 == c && t != c && e != c && count.get(&c) == Some(&1) && reads_elsewhere(c) == 0 {
+                op = Op::CmpSelect(f, d, x, y, t, e);
+                i += 1;
             }
         }
-        let Some((k0, mut t, a, b)) = as_arith(&ops[i]) else {
-            out.push(ops[i]);
-            i += 1;
-            continue;
-        };
-        let start = links.len();
-        let mut j = i + 1;
-        while j < ops.len() && single(t) {
-            if let Op::Un(Un::Sqrt, d, x) = ops[j] {
-                if x != t || count.get(&t).copied() != Some(1) {
-                    break;
-                }
-                links.push(Link { k: Arith::Sqrt, left: true, c: t });
-                t = d;
-                j += 1;
-                continue;
-            }
-            let Some((k, d, x, y)) = as_arith(&ops[j]) else { break };
-            if k == Arith::Mul && x == t && y == t {
-                // A square reads t twice; those must be all of its reads.
-                if count.get(&t).copied() != Some(2) {
-                    break;
-                }
-                links.push(Link { k: Arith::Square, left: true, c: t });
-                t = d;
-                j += 1;
-                continue;
-            }
-            if (x == t) == (y == t) || count.get(&t).copied() != Some(1) {
-                break;
-            }
-            let (left, c) = if x == t { (true, y) } else { (false, x) };
-            links.push(Link { k, left, c });
-            t = d;
-            j += 1;
-        }
-        let n = links.len() - start;
-        if n == 0 || n > u16::MAX as usize {
-            links.truncate(start);
-            out.push(ops[i]);
-            i += 1;
-        } else {
-            out.push(Op::Chain(k0, t, a, b, start as u32, n as u16));
-            i = j;
-        }
+        paired.push(op);
     }
-    Code::with_links(out, links)
+    let mut out: Vec<Op> = Vec::with_capacity(paired.len());
+    for op in schedule(paired) {
+        let op = match out.last() {
+            Some(prev) => read_register(op, prev.dst()),
+            None => op,
+        };
+        out.push(op);
+    }
+    Code::new(out)
 }
 
 /// A list of ops with the highest slot it touches, so a run checks the slot vector once
@@ -236,26 +259,14 @@ pub fn fuse(ops: Vec<Op>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Code {
     ops: Vec<Op>,
-    links: Vec<Link>,
     /// One past the highest slot index used (0 when empty).
     needs: usize,
 }
 
 impl Code {
     pub fn new(ops: Vec<Op>) -> Code {
-        Code::with_links(ops, Vec::new())
-    }
-    fn with_links(ops: Vec<Op>, links: Vec<Link>) -> Code {
-        for op in &ops {
-            if let Op::Chain(_, _, _, _, start, n) = *op {
-                assert!(start as usize + n as usize <= links.len(), "chain links out of range");
-            }
-        }
-        let needs = ops.iter().map(|o| o.max_slot() as usize + 1).chain(links.iter().map(|l| l.c as usize + 1)).max().unwrap_or(0);
-        Code { ops, links, needs }
-    }
-    pub fn links(&self) -> &[Link] {
-        &self.links
+        let needs = ops.iter().map(|o| o.max_slot() as usize + 1).max().unwrap_or(0);
+        Code { ops, needs }
     }
     pub fn ops(&self) -> &[Op] {
         &self.ops
@@ -267,8 +278,10 @@ impl Code {
         self.ops.is_empty()
     }
 
-    /// Runs the code over `slots`. Hot: called once per step.
-    #[inline]
+    /// Runs the code over `slots`. Hot: called once per step. Kept out of line: inlined
+    /// into the step loop, the dispatch loop got worse registers and ran 1.2x slower
+    /// (`cargo bench --bench engine`).
+    #[inline(never)]
     pub fn run(&self, slots: &mut [f64], atmospheres: &[Atmosphere]) {
         assert!(slots.len() >= self.needs, "slot vector too short for this code");
         let s = slots.as_mut_ptr();
@@ -276,37 +289,31 @@ impl Code {
         // constructor), and `slots.len() >= self.needs` was just checked.
         let get = |i: u32| unsafe { *s.add(i as usize) };
         let set = |i: u32, v: f64| unsafe { *s.add(i as usize) = v };
+        // The result of the op before (never read by the first op: `fuse` sees to that).
+        let mut r = 0.0;
         for op in &self.ops {
-            match *op {
-                Op::Add(d, a, b) => set(d, get(a) + get(b)),
-                Op::Sub(d, a, b) => set(d, get(a) - get(b)),
-                Op::Mul(d, a, b) => set(d, get(a) * get(b)),
-                Op::Div(d, a, b) => set(d, get(a) / get(b)),
-                Op::Un(f, d, a) => set(d, un(f, get(a))),
-                Op::Bin(f, d, a, b) => set(d, bin(f, get(a), get(b))),
-                Op::Select(d, c, t, e) => set(d, if get(c) != 0.0 { get(t) } else { get(e) }),
-                Op::Atmo(d, atm, q, h) => set(d, atmospheres[atm as usize].eval(q as usize, get(h))),
-                Op::CmpSelect(f, d, x, y, t, e) => {
-                    let (x, y) = (get(x), get(y));
-                    let cond = match f {
-                        Bin::Lt => x < y,
-                        Bin::Le => x <= y,
-                        Bin::Gt => x > y,
-                        Bin::Ge => x >= y,
-                        Bin::Eq => x == y,
-                        _ => x != y,
-                    };
-                    set(d, if cond { get(t) } else { get(e) })
-                }
-                Op::Chain(k, d, a, b, start, n) => {
-                    let mut v = arith(k, get(a), get(b));
-                    // SAFETY of the indexing: checked in `with_links`.
-                    for l in &self.links[start as usize..start as usize + n as usize] {
-                        v = if l.left { arith(l.k, v, get(l.c)) } else { arith(l.k, get(l.c), v) };
-                    }
-                    set(d, v)
-                }
-            }
+            let (d, v) = match *op {
+                Op::Add(d, a, b) => (d, get(a) + get(b)),
+                Op::Sub(d, a, b) => (d, get(a) - get(b)),
+                Op::Mul(d, a, b) => (d, get(a) * get(b)),
+                Op::Div(d, a, b) => (d, get(a) / get(b)),
+                Op::Un(f, d, a) => (d, un(f, get(a))),
+                Op::Bin(f, d, a, b) => (d, bin(f, get(a), get(b))),
+                Op::Select(d, c, t, e) => (d, if get(c) != 0.0 { get(t) } else { get(e) }),
+                Op::Atmo(d, atm, q, h) => (d, atmospheres[atm as usize].eval(q as usize, get(h))),
+                Op::CmpSelect(f, d, x, y, t, e) => (d, if compare(f, get(x), get(y)) { get(t) } else { get(e) }),
+                Op::AddR(d, c) => (d, r + get(c)),
+                Op::SubRC(d, c) => (d, r - get(c)),
+                Op::SubCR(d, c) => (d, get(c) - r),
+                Op::MulR(d, c) => (d, r * get(c)),
+                Op::DivRC(d, c) => (d, r / get(c)),
+                Op::DivCR(d, c) => (d, get(c) / r),
+                Op::SquareR(d) => (d, r * r),
+                Op::SqrtR(d) => (d, r.sqrt()),
+                Op::CmpSelectR(f, d, y, o, r_then) => (d, if compare(f, r, get(y)) == r_then { r } else { get(o) }),
+            };
+            set(d, v);
+            r = v;
         }
     }
 }
@@ -326,6 +333,8 @@ impl Code {
         // SAFETY: as in `run`: every index is below `self.needs <= slots.len()`.
         let get = |i: u32| unsafe { *s.add(i as usize) };
         let set = |i: u32, v: Lane| unsafe { *s.add(i as usize) = v };
+        // The slot the op before wrote: the register forms read it.
+        let mut prev = 0;
         macro_rules! lanes {
             ($d:expr, $x:ident, $body:expr) => {{
                 let mut r = [0.0; LANES];
@@ -334,8 +343,10 @@ impl Code {
                     r[l] = $body;
                 }
                 set($d, r);
+                prev = $d;
             }};
         }
+
         for op in &self.ops {
             match *op {
                 Op::Add(d, a, b) => {
@@ -376,23 +387,32 @@ impl Code {
                 }
                 Op::CmpSelect(f, d, x, y, t, e) => {
                     let (x, y, t, e) = (get(x), get(y), get(t), get(e));
-                    lanes!(d, l, if bin(f, x[l], y[l]) != 0.0 { t[l] } else { e[l] })
+                    lanes!(d, l, if compare(f, x[l], y[l]) { t[l] } else { e[l] })
                 }
-                Op::Chain(k, d, a, b, start, n) => {
-                    // Lanes normally run unfused code (see `Program::lane_code`); this is
-                    // the correct, slower fallback.
-                    let (x, y) = (get(a), get(b));
-                    let mut v = [0.0; LANES];
-                    for l in 0..LANES {
-                        v[l] = arith(k, x[l], y[l]);
+                // Lanes normally run unfused code (see `Program::lane_code`); the register
+                // forms read the previous op's slot, which holds the same value.
+                Op::AddR(d, c) | Op::MulR(d, c) | Op::SubRC(d, c) | Op::SubCR(d, c) | Op::DivRC(d, c) | Op::DivCR(d, c) => {
+                    let (r, y) = (get(prev), get(c));
+                    match *op {
+                        Op::AddR(..) => lanes!(d, l, r[l] + y[l]),
+                        Op::MulR(..) => lanes!(d, l, r[l] * y[l]),
+                        Op::SubRC(..) => lanes!(d, l, r[l] - y[l]),
+                        Op::SubCR(..) => lanes!(d, l, y[l] - r[l]),
+                        Op::DivRC(..) => lanes!(d, l, r[l] / y[l]),
+                        _ => lanes!(d, l, y[l] / r[l]),
                     }
-                    for link in &self.links[start as usize..start as usize + n as usize] {
-                        let c = get(link.c);
-                        for l in 0..LANES {
-                            v[l] = if link.left { arith(link.k, v[l], c[l]) } else { arith(link.k, c[l], v[l]) };
-                        }
-                    }
-                    set(d, v)
+                }
+                Op::SquareR(d) => {
+                    let r = get(prev);
+                    lanes!(d, l, r[l] * r[l])
+                }
+                Op::SqrtR(d) => {
+                    let r = get(prev);
+                    lanes!(d, l, r[l].sqrt())
+                }
+                Op::CmpSelectR(f, d, y, o, r_then) => {
+                    let (r, y, o) = (get(prev), get(y), get(o));
+                    lanes!(d, l, if compare(f, r[l], y[l]) == r_then { r[l] } else { o[l] })
                 }
             }
         }
@@ -536,29 +556,32 @@ pub fn cosd(x: f64) -> f64 {
 }
 
 /// Human-readable listing of compiled code (snapshotted, so compiler changes show in review).
+/// `_` is the result of the line before, read from the register.
 pub fn disassemble(code: &Code, name: &dyn Fn(u32) -> String) -> String {
     let mut out = String::new();
     for op in code.ops() {
+        let n = |s: u32| name(s);
         let line = match *op {
-            Op::Add(d, a, c) => format!("{} = Add {} {}", name(d), name(a), name(c)),
-            Op::Sub(d, a, c) => format!("{} = Sub {} {}", name(d), name(a), name(c)),
-            Op::Mul(d, a, c) => format!("{} = Mul {} {}", name(d), name(a), name(c)),
-            Op::Div(d, a, c) => format!("{} = Div {} {}", name(d), name(a), name(c)),
-            Op::Bin(f, d, a, c) => format!("{} = {:?} {} {}", name(d), f, name(a), name(c)),
-            Op::Un(f, d, a) => format!("{} = {:?} {}", name(d), f, name(a)),
-            Op::Select(d, c, t, e) => format!("{} = if {} then {} else {}", name(d), name(c), name(t), name(e)),
-            Op::Atmo(d, atm, q, h) => format!("{} = atmosphere#{atm}.q{q}({})", name(d), name(h)),
-            Op::CmpSelect(f, d, x, y, t, e) => format!("{} = if {:?} {} {} then {} else {}", name(d), f, name(x), name(y), name(t), name(e)),
-            Op::Chain(k, d, a, b, start, n) => {
-                let mut e = format!("{:?} {} {}", k, name(a), name(b));
-                for l in &code.links()[start as usize..start as usize + n as usize] {
-                    e = match (l.k, l.left) {
-                        (Arith::Square | Arith::Sqrt, _) => format!("{:?} ({e})", l.k),
-                        (_, true) => format!("{:?} ({e}) {}", l.k, name(l.c)),
-                        (_, false) => format!("{:?} {} ({e})", l.k, name(l.c)),
-                    };
-                }
-                format!("{} = {e}", name(d))
+            Op::Add(d, a, c) => format!("{} = Add {} {}", n(d), n(a), n(c)),
+            Op::Sub(d, a, c) => format!("{} = Sub {} {}", n(d), n(a), n(c)),
+            Op::Mul(d, a, c) => format!("{} = Mul {} {}", n(d), n(a), n(c)),
+            Op::Div(d, a, c) => format!("{} = Div {} {}", n(d), n(a), n(c)),
+            Op::Bin(f, d, a, c) => format!("{} = {:?} {} {}", n(d), f, n(a), n(c)),
+            Op::Un(f, d, a) => format!("{} = {:?} {}", n(d), f, n(a)),
+            Op::Select(d, c, t, e) => format!("{} = if {} then {} else {}", n(d), n(c), n(t), n(e)),
+            Op::Atmo(d, atm, q, h) => format!("{} = atmosphere#{atm}.q{q}({})", n(d), n(h)),
+            Op::CmpSelect(f, d, x, y, t, e) => format!("{} = if {:?} {} {} then {} else {}", n(d), f, n(x), n(y), n(t), n(e)),
+            Op::AddR(d, c) => format!("{} = Add _ {}", n(d), n(c)),
+            Op::SubRC(d, c) => format!("{} = Sub _ {}", n(d), n(c)),
+            Op::SubCR(d, c) => format!("{} = Sub {} _", n(d), n(c)),
+            Op::MulR(d, c) => format!("{} = Mul _ {}", n(d), n(c)),
+            Op::DivRC(d, c) => format!("{} = Div _ {}", n(d), n(c)),
+            Op::DivCR(d, c) => format!("{} = Div {} _", n(d), n(c)),
+            Op::SquareR(d) => format!("{} = Square _", n(d)),
+            Op::SqrtR(d) => format!("{} = Sqrt _", n(d)),
+            Op::CmpSelectR(f, d, y, o, r_then) => {
+                let (t, e) = if r_then { ("_".to_string(), n(o)) } else { (n(o), "_".to_string()) };
+                format!("{} = if {:?} _ {} then {t} else {e}", n(d), f, n(y))
             }
         };
         out.push_str(&line);
@@ -586,5 +609,15 @@ mod tests {
     fn min_max_propagate_nan() {
         assert!(bin(Bin::Max, f64::NAN, 0.0).is_nan());
         assert_eq!(bin(Bin::Min, 2.0, 1.0), 1.0);
+    }
+
+    #[test]
+    fn schedule_keeps_the_order_of_code_that_reads_a_slot_before_writing_it() {
+        // Slot 2 is read (its value from the previous run) before it is written.
+        let ops = vec![Op::Add(3, 2, 0), Op::Mul(2, 0, 1), Op::Add(4, 2, 1)];
+        assert_eq!(schedule(ops.clone()), ops);
+        // In single-assignment form, a reader of the last result moves up behind it.
+        let ops = vec![Op::Mul(2, 0, 0), Op::Add(3, 1, 1), Op::Sub(4, 2, 1)];
+        assert_eq!(schedule(ops), vec![Op::Mul(2, 0, 0), Op::Sub(4, 2, 1), Op::Add(3, 1, 1)]);
     }
 }

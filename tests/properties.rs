@@ -114,3 +114,94 @@ fn huge_and_malformed_numbers() {
     check_text("geometry g { x = 1.2.3 }");
     check_text("geometry g { x = 1e }");
 }
+
+/// A random straight-line program in single-assignment form over `INPUTS` input slots:
+/// each op writes the next slot and reads earlier ones, mostly the one just written (so the
+/// register forms and the reordering of `vm::fuse` get exercised).
+fn random_program(spec: &[(u8, u8, u8, u8)]) -> Vec<rdaa::vm::Op> {
+    use rdaa::vm::{Bin, Op, Un};
+    let mut ops = Vec::new();
+    let mut next = INPUTS as u32;
+    for &(kind, a, b, c) in spec {
+        // Operand choice: 0..3 is the last slot written, otherwise any earlier slot.
+        let pick = |sel: u8| if sel % 4 < 2 || next == 0 { next.saturating_sub(1) } else { sel as u32 % next };
+        let (x, y, z) = (pick(a), pick(b), pick(c));
+        let d = next;
+        let op = match kind % 12 {
+            0 => Op::Add(d, x, y),
+            1 => Op::Sub(d, x, y),
+            2 => Op::Mul(d, x, y),
+            3 => Op::Div(d, x, y),
+            4 => Op::Mul(d, x, x),
+            5 => Op::Un(Un::Sqrt, d, x),
+            6 => Op::Un(Un::Neg, d, x),
+            7 => Op::Bin(Bin::Min, d, x, y),
+            8 => Op::Select(d, x, y, z),
+            9 => Op::Sub(d, y, x),
+            10 => Op::Div(d, y, x),
+            _ => {
+                // A comparison and the select that reads it (a clamp when z is x).
+                ops.push(Op::Bin(Bin::Le, d, x, y));
+                next += 1;
+                Op::Select(d + 1, d, if c % 2 == 0 { x } else { z }, if c % 2 == 0 { z } else { x })
+            }
+        };
+        ops.push(op);
+        next += 1;
+    }
+    ops
+}
+
+const INPUTS: usize = 5;
+
+fn input_values(sel: &[u8]) -> Vec<f64> {
+    const SPECIAL: [f64; 10] = [0.0, -0.0, 1.0, -2.5, 3.0e-300, 7.25, f64::NAN, f64::INFINITY, -1.0e10, 0.5];
+    sel.iter().map(|&i| SPECIAL[i as usize % SPECIAL.len()]).collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    /// Fusion (pairing, reordering, register operands) never changes a bit of any value the
+    /// fused code writes, in the scalar path or the 8-lane path.
+    #[test]
+    fn fused_code_computes_the_same_bits(
+        spec in proptest::collection::vec((0u8..255, 0u8..255, 0u8..255, 0u8..255), 1..40),
+        inputs in proptest::collection::vec(0u8..10, INPUTS),
+        kept in 0usize..2,
+    ) {
+        use rdaa::vm::{fuse, Code, LANES};
+        let ops = random_program(&spec);
+        let slots = ops.iter().map(|o| o.dst() as usize + 1).max().unwrap_or(INPUTS).max(INPUTS);
+        let mut init = vec![0.0; slots];
+        init[..INPUTS].copy_from_slice(&input_values(&inputs));
+        let mut plain = init.clone();
+        Code::new(ops.clone()).run(&mut plain, &[]);
+        // kept = 1: every slot is read elsewhere, so no comparison is paired away.
+        let fused = fuse(ops.clone(), &|_| kept);
+        let mut fast = init.clone();
+        fused.run(&mut fast, &[]);
+        let mut lanes = vec![[0.0; LANES]; slots];
+        for (l, v) in lanes.iter_mut().zip(&init) {
+            *l = [*v; LANES];
+        }
+        fused.run_lanes(&mut lanes, &[]);
+        for op in fused.ops() {
+            let d = op.dst() as usize;
+            prop_assert!(same(plain[d], fast[d]), "slot {} of\n{:?}\nfused to\n{:?}", d, ops, fused.ops());
+            prop_assert!(lanes[d].iter().all(|&v| same(v, plain[d])), "lanes, slot {} of\n{:?}\nfused to\n{:?}", d, ops, fused.ops());
+        }
+        // Only comparison + select pairs merge; nothing else is dropped.
+        let pairs = fused.ops().iter().filter(|o| matches!(o, rdaa::vm::Op::CmpSelect(..) | rdaa::vm::Op::CmpSelectR(..))).count();
+        prop_assert_eq!(fused.ops().len() + pairs, ops.len());
+        if kept == 1 {
+            prop_assert_eq!(pairs, 0);
+        }
+    }
+}
+
+/// The same bits, or both NaN: IEEE 754 leaves NaN payloads and signs open, LLVM commutes
+/// additions and products freely, and every NaN is written as `NaN` in the outputs.
+fn same(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
