@@ -83,7 +83,12 @@ fn main() {
         black_box(rdaa::exec::run_study(black_box(&study)));
         t.elapsed().as_secs_f64()
     });
-    println!("whole thesis study: {} cases, {all_steps} steps in {:.2} ms ({:.1} M steps/s)", study.cases.len(), whole * 1e3, all_steps as f64 / whole / 1e6);
+    println!(
+        "whole thesis study: {} cases, {all_steps} steps in {:.2} ms ({:.1} M steps/s)",
+        study.cases.len(),
+        whole * 1e3,
+        all_steps as f64 / whole / 1e6
+    );
 }
 
 #[allow(dead_code)]

@@ -51,7 +51,14 @@ fn peak_rss_mib() -> f64 {
 fn run_sweep(p: &SweepPlan, limit: u64, threads: usize) -> f64 {
     let dir = tempfile::tempdir().unwrap();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    let opts = RunOptions { limit: Some(limit), shard: None, resume: false, force: true, progress: false, interrupted: Arc::new(AtomicBool::new(false)) };
+    let opts = RunOptions {
+        limit: Some(limit),
+        shard: None,
+        resume: false,
+        force: true,
+        progress: false,
+        interrupted: Arc::new(AtomicBool::new(false)),
+    };
     let t = Instant::now();
     let s = pool.install(|| rdaa::sweep::run(p, dir.path(), &opts)).unwrap();
     assert!(s.complete);
@@ -71,11 +78,15 @@ fn main() {
         let hand = hand_point(&thesis.missions, &thesis.point(i));
         assert_eq!(row.values[fuel_col].to_bits(), hand[5].to_bits(), "point {i}: engine and hand-written differ");
     }
-    let best = |f: &mut dyn FnMut()| (0..3).map(|_| {
-        let t = Instant::now();
-        f();
-        t.elapsed().as_secs_f64()
-    }).fold(f64::INFINITY, f64::min);
+    let best = |f: &mut dyn FnMut()| {
+        (0..3)
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
     let engine = best(&mut || {
         let mut i = 0;
         while i < n {

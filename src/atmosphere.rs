@@ -109,7 +109,11 @@ pub fn load_table(name: &str, text: &str) -> Result<Table, String> {
         match quantity_index(qname) {
             Some(q) if q != 5 => {
                 if unit.dim != quantity_dim(q) {
-                    return Err(format!("column `{qname}` must have dimension {}, its unit `{unit_text}` is {}", quantity_dim(q), unit.dim));
+                    return Err(format!(
+                        "column `{qname}` must have dimension {}, its unit `{unit_text}` is {}",
+                        quantity_dim(q),
+                        unit.dim
+                    ));
                 }
                 cols.push((Some(q), unit.scale, unit.offset));
             }
@@ -178,21 +182,13 @@ pub fn isa1976(h: f64) -> [f64; 6] {
         }
         let dh = HB[i + 1] - HB[i];
         let t_next = tb + LB[i] * dh;
-        pb = if LB[i] == 0.0 {
-            pb * (-G0 * M0 * dh / (RSTAR * tb)).exp()
-        } else {
-            pb * (tb / t_next).powf(G0 * M0 / (RSTAR * LB[i]))
-        };
+        pb = if LB[i] == 0.0 { pb * (-G0 * M0 * dh / (RSTAR * tb)).exp() } else { pb * (tb / t_next).powf(G0 * M0 / (RSTAR * LB[i])) };
         tb = t_next;
         layer = i + 1;
     }
     let dh = hp - HB[layer];
     let t = tb + LB[layer] * dh;
-    let p = if LB[layer] == 0.0 {
-        pb * (-G0 * M0 * dh / (RSTAR * tb)).exp()
-    } else {
-        pb * (tb / t).powf(G0 * M0 / (RSTAR * LB[layer]))
-    };
+    let p = if LB[layer] == 0.0 { pb * (-G0 * M0 * dh / (RSTAR * tb)).exp() } else { pb * (tb / t).powf(G0 * M0 / (RSTAR * LB[layer])) };
     let rho = p * M0 / (RSTAR * t);
     let g = G0 * (R0 / (R0 + h)).powi(2);
     let mu = 1.458e-6 * t.powf(1.5) / (t + 110.4);

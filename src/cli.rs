@@ -63,7 +63,9 @@ pub struct Global {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Check a study, model or mission file: syntax, names, dimensions, the stage graph.
-    #[command(after_help = "Examples:\n  rdaa check studies/thesis.rdaa\n  rdaa check studies/thesis.rdaa --departures\n  rdaa check models/thesis/model_one.rdaa")]
+    #[command(
+        after_help = "Examples:\n  rdaa check studies/thesis.rdaa\n  rdaa check studies/thesis.rdaa --departures\n  rdaa check models/thesis/model_one.rdaa"
+    )]
     Check {
         /// The .rdaa file to check.
         file: PathBuf,
@@ -75,7 +77,9 @@ pub enum Command {
         study: Option<String>,
     },
     /// Run a study and write legs and missions tables.
-    #[command(after_help = "Examples:\n  rdaa run studies/thesis.rdaa\n  rdaa run studies/thesis.rdaa --out results/ --format json\n  rdaa run studies/thesis.rdaa --threads 1 --quiet --out results/")]
+    #[command(
+        after_help = "Examples:\n  rdaa run studies/thesis.rdaa\n  rdaa run studies/thesis.rdaa --out results/ --format json\n  rdaa run studies/thesis.rdaa --threads 1 --quiet --out results/"
+    )]
     Run {
         file: PathBuf,
         /// Folder for legs.csv and missions.csv (created if missing). Without it, only the
@@ -107,7 +111,9 @@ pub enum Command {
     #[command(after_help = "Example:\n  rdaa units")]
     Units,
     /// Run a design-space sweep, streaming points.csv in point order, then ranking.csv.
-    #[command(after_help = "Examples:\n  rdaa sweep studies/thesis_sweep.rdaa --out sweep/ --limit 15500\n  rdaa sweep studies/thesis_sweep.rdaa --out sweep/ --resume\n  rdaa sweep studies/thesis_sweep.rdaa --out part3/ --shard 3/8\n\nCtrl-C stops after the current wave and leaves a valid partial points.csv; --resume finishes it.")]
+    #[command(
+        after_help = "Examples:\n  rdaa sweep studies/thesis_sweep.rdaa --out sweep/ --limit 15500\n  rdaa sweep studies/thesis_sweep.rdaa --out sweep/ --resume\n  rdaa sweep studies/thesis_sweep.rdaa --out part3/ --shard 3/8\n\nCtrl-C stops after the current wave and leaves a valid partial points.csv; --resume finishes it."
+    )]
     Sweep {
         file: PathBuf,
         /// Folder for points.csv, ranking.csv and sweep.json.
@@ -145,13 +151,17 @@ pub enum Command {
         rank: Option<usize>,
     },
     /// Draw figures as SVG and PNG: the thesis's hover analysis, mission profiles, sweep plots.
-    #[command(after_help = "Examples:\n  rdaa plot hover --out plots/\n  rdaa plot missions studies/thesis.rdaa --out plots/\n  rdaa plot sweep sweep/ --out plots/ --top 200 --top 2000")]
+    #[command(
+        after_help = "Examples:\n  rdaa plot hover --out plots/\n  rdaa plot missions studies/thesis.rdaa --out plots/\n  rdaa plot sweep sweep/ --out plots/ --top 200 --top 2000"
+    )]
     Plot {
         #[command(subcommand)]
         what: PlotWhat,
     },
     /// Compare a run of studies/thesis.rdaa with the thesis's published Tables 8.3-8.16.
-    #[command(after_help = "Examples:\n  rdaa run studies/thesis.rdaa --out results/ -q && rdaa compare results/\n  rdaa compare results/ --json > comparison.json")]
+    #[command(
+        after_help = "Examples:\n  rdaa run studies/thesis.rdaa --out results/ -q && rdaa compare results/\n  rdaa compare results/ --json > comparison.json"
+    )]
     Compare {
         /// Folder with legs.csv and missions.csv of the thesis study.
         dir: PathBuf,
@@ -351,7 +361,14 @@ mod study_dep {
 
     pub fn from(world: &World, d: &Departure) -> Dep {
         let (line, col) = world.sources.line_col(d.span.file, d.span.start);
-        Dep { file: world.sources.get(d.span.file).name.clone(), line, col, from: d.from.to_string(), to: d.to.to_string(), reason: d.reason.clone() }
+        Dep {
+            file: world.sources.get(d.span.file).name.clone(),
+            line,
+            col,
+            from: d.from.to_string(),
+            to: d.to.to_string(),
+            reason: d.reason.clone(),
+        }
     }
 }
 
@@ -364,7 +381,11 @@ fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: b
     if !quiet {
         let text = crate::output::summary(&st, &results);
         let mut so = std::io::stdout().lock();
-        if so.write_all(format!("study {}{}\n", st.name, if st.title.is_empty() { String::new() } else { format!(": {}", st.title) }).as_bytes()).is_err()
+        if so
+            .write_all(
+                format!("study {}{}\n", st.name, if st.title.is_empty() { String::new() } else { format!(": {}", st.title) }).as_bytes(),
+            )
+            .is_err()
             || so.write_all(text.as_bytes()).is_err()
         {
             return EXIT_OK; // a closed pipe is not an error
@@ -508,7 +529,17 @@ fn parse_shard(s: &str) -> Result<(u64, u64), String> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn cmd_sweep(g: &Global, file: &Path, out: &Path, limit: Option<u64>, shard: Option<(u64, u64)>, resume: bool, force: bool, which: Option<&str>, quiet: bool) -> u8 {
+fn cmd_sweep(
+    g: &Global,
+    file: &Path,
+    out: &Path,
+    limit: Option<u64>,
+    shard: Option<(u64, u64)>,
+    resume: bool,
+    force: bool,
+    which: Option<&str>,
+    quiet: bool,
+) -> u8 {
     let search = SearchPath::new(&g.models, Some(file));
     let (world, mut diags) = loader::load(file, &search);
     if world.root_file.is_none() {
@@ -535,7 +566,13 @@ fn cmd_sweep(g: &Global, file: &Path, out: &Path, limit: Option<u64>, shard: Opt
     let opts = crate::sweep::RunOptions { limit, shard, resume, force, progress, interrupted: interrupted.clone() };
     let (a, b) = crate::sweep::run::range(plan.points, limit, shard);
     if !quiet {
-        eprintln!("sweep {}: {} points in all; this run: points {a}..{b} ({} missions, {} s steps)", plan.name, plan.points, plan.missions.len(), plan.step);
+        eprintln!(
+            "sweep {}: {} points in all; this run: points {a}..{b} ({} missions, {} s steps)",
+            plan.name,
+            plan.points,
+            plan.missions.len(),
+            plan.step
+        );
     }
     match crate::sweep::run(&plan, out, &opts) {
         Ok(sum) => {
@@ -548,7 +585,12 @@ fn cmd_sweep(g: &Global, file: &Path, out: &Path, limit: Option<u64>, shard: Opt
                     if sum.resumed_from > sum.start { format!(", resumed at point {}", sum.resumed_from) } else { String::new() }
                 );
                 if sum.complete {
-                    eprintln!("{} feasible; wrote {}, {}", sum.feasible, out.join("points.csv").display(), out.join("ranking.csv").display());
+                    eprintln!(
+                        "{} feasible; wrote {}, {}",
+                        sum.feasible,
+                        out.join("points.csv").display(),
+                        out.join("ranking.csv").display()
+                    );
                 }
             }
             if sum.complete {
@@ -604,7 +646,8 @@ fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
             crate::figures::mission_profiles(out, &missions)
         }
         PlotWhat::Sweep { results, out, top, feasible } => {
-            let tops: Vec<usize> = if top.is_empty() { vec![0, 200, 2000] } else { std::iter::once(0).chain(top.iter().copied()).collect() };
+            let tops: Vec<usize> =
+                if top.is_empty() { vec![0, 200, 2000] } else { std::iter::once(0).chain(top.iter().copied()).collect() };
             crate::figures::sweep_plots(results, out, &tops, *feasible)
         }
     };

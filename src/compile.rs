@@ -335,11 +335,18 @@ impl Builder {
                 let v = self.expr(expr, scope)?;
                 let u = self.unit(unit)?;
                 if v.ty == Ty::Bool {
-                    self.error(mismatch("E0308", "a condition cannot be departed to a quantity", expr.span, &v.ty, Some("departures relabel the dimension of a number")));
+                    self.error(mismatch(
+                        "E0308",
+                        "a condition cannot be departed to a quantity",
+                        expr.span,
+                        &v.ty,
+                        Some("departures relabel the dimension of a number"),
+                    ));
                     return None;
                 }
                 if u.scale != 1.0 || u.offset != 0.0 {
-                    let why = if u.offset != 0.0 { "this unit has an offset".to_string() } else { format!("this unit has scale {}", u.scale) };
+                    let why =
+                        if u.offset != 0.0 { "this unit has an offset".to_string() } else { format!("this unit has scale {}", u.scale) };
                     self.error(
                         Diagnostic::error("E0305", "a departure must name a coherent SI unit")
                             .at(unit.span)
@@ -358,7 +365,11 @@ impl Builder {
                     );
                 }
                 if reason.value.trim().is_empty() {
-                    self.error(Diagnostic::error("E0307", "a departure needs a reason").at(reason.span).hint("say why the printed formula mixes dimensions"));
+                    self.error(
+                        Diagnostic::error("E0307", "a departure needs a reason")
+                            .at(reason.span)
+                            .hint("say why the printed formula mixes dimensions"),
+                    );
                 }
                 if !self.departures.iter().any(|d| d.span == e.span) {
                     self.departures.push(Departure { span: e.span, from, to: u.dim, reason: reason.value.clone() });
@@ -370,7 +381,9 @@ impl Builder {
 
     fn lookup(&mut self, parts: &[Ident], scope: &Scope, span: Span) -> Option<Val> {
         let first = &parts[0];
-        if scope.poisoned.contains(&first.name) || (parts.len() == 2 && scope.poisoned.contains(&format!("{}.{}", first.name, parts[1].name))) {
+        if scope.poisoned.contains(&first.name)
+            || (parts.len() == 2 && scope.poisoned.contains(&format!("{}.{}", first.name, parts[1].name)))
+        {
             return None;
         }
         if parts.len() == 1 {
@@ -389,7 +402,12 @@ impl Builder {
             } else if !scope.groups.is_empty() {
                 let mut g: Vec<&String> = scope.groups.keys().collect();
                 g.sort();
-                d = d.hint(format!("{} names: {}; qualified names: {}", scope.what, sorted_keys(&scope.locals), g.iter().map(|s| format!("{s}.*")).collect::<Vec<_>>().join(", ")));
+                d = d.hint(format!(
+                    "{} names: {}; qualified names: {}",
+                    scope.what,
+                    sorted_keys(&scope.locals),
+                    g.iter().map(|s| format!("{s}.*")).collect::<Vec<_>>().join(", ")
+                ));
             }
             self.error(d);
             return None;
@@ -399,7 +417,8 @@ impl Builder {
                 if let Some(v) = g.get(&parts[1].name) {
                     return Some(*v);
                 }
-                let mut d = Diagnostic::error("E0311", format!("`{}` has no `{}`", first.name, parts[1].name)).at(parts[1].span).label("not found");
+                let mut d =
+                    Diagnostic::error("E0311", format!("`{}` has no `{}`", first.name, parts[1].name)).at(parts[1].span).label("not found");
                 d = match closest(&parts[1].name, g.keys()) {
                     Some(s) => d.hint(format!("did you mean `{}.{s}`?", first.name)),
                     None => d.hint(format!("`{}` has: {}", first.name, sorted_keys(g))),
@@ -487,7 +506,13 @@ impl Builder {
                 match bv.ty.dim() {
                     Some(d) if d.is_none() => {}
                     _ => {
-                        self.error(mismatch("E0317", "an exponent must be dimensionless", b.span, &bv.ty, Some("write the exponent as a plain number")));
+                        self.error(mismatch(
+                            "E0317",
+                            "an exponent must be dimensionless",
+                            b.span,
+                            &bv.ty,
+                            Some("write the exponent as a plain number"),
+                        ));
                         return None;
                     }
                 }
@@ -504,7 +529,9 @@ impl Builder {
                         return None;
                     };
                     let Some(r) = Ratio::from_f64(ev) else {
-                        self.error(Diagnostic::error("E0319", format!("exponent {ev} of a dimensioned base is not a simple fraction")).at(b.span));
+                        self.error(
+                            Diagnostic::error("E0319", format!("exponent {ev} of a dimensioned base is not a simple fraction")).at(b.span),
+                        );
                         return None;
                     };
                     match da.pow(r) {
@@ -539,11 +566,23 @@ impl Builder {
                 }
                 let h = self.expr(&args[0], scope)?;
                 if h.ty.dim() != Some(Dim::base(0)) {
-                    self.error(mismatch("E0321", "an atmosphere is evaluated at an altitude (a length)", args[0].span, &h.ty, Some("write the altitude with a length unit, e.g. `76.2 m` or `250 ft`")));
+                    self.error(mismatch(
+                        "E0321",
+                        "an atmosphere is evaluated at an altitude (a length)",
+                        args[0].span,
+                        &h.ty,
+                        Some("write the altitude with a length unit, e.g. `76.2 m` or `250 ft`"),
+                    ));
                     return None;
                 }
                 if !self.atmospheres[atm].has(q) {
-                    self.error(Diagnostic::error("E0322", format!("atmosphere `{}` has no column for `{}`", callee[0].name, atmosphere::QUANTITIES[q].0)).at(span));
+                    self.error(
+                        Diagnostic::error(
+                            "E0322",
+                            format!("atmosphere `{}` has no column for `{}`", callee[0].name, atmosphere::QUANTITIES[q].0),
+                        )
+                        .at(span),
+                    );
                     return None;
                 }
                 return Some(self.atmo(atm, q, h));
@@ -553,7 +592,8 @@ impl Builder {
         let vals: Vec<Option<Val>> = args.iter().map(|a| self.expr(a, scope)).collect();
         let Some(info) = builtin(&name) else {
             let all: Vec<String> = BUILTINS.iter().map(|b| b.0.to_string()).collect();
-            let mut d = Diagnostic::error("E0323", format!("unknown function `{name}`")).at(callee[0].span.to(callee[callee.len() - 1].span));
+            let mut d =
+                Diagnostic::error("E0323", format!("unknown function `{name}`")).at(callee[0].span.to(callee[callee.len() - 1].span));
             d = match closest(&name, all.iter()) {
                 Some(s) => d.hint(format!("did you mean `{s}`?")),
                 None => d.hint(format!("functions: {}", all.join(", "))),
@@ -594,7 +634,13 @@ impl Builder {
                             } else {
                                 "transcendental functions take plain numbers"
                             };
-                            self.error(mismatch("E0325", &format!("`{fname}` needs a dimensionless argument"), args[0].span, &v.ty, Some(hint)));
+                            self.error(mismatch(
+                                "E0325",
+                                &format!("`{fname}` needs a dimensionless argument"),
+                                args[0].span,
+                                &v.ty,
+                                Some(hint),
+                            ));
                             return None;
                         }
                         Ty::Num(Dim::NONE)
@@ -696,11 +742,7 @@ fn sorted_keys(m: &HashMap<String, Val>) -> String {
 
 pub fn closest<'a>(name: &str, cands: impl Iterator<Item = &'a String>) -> Option<String> {
     let limit = if name.chars().count() <= 3 { 1 } else { 2 };
-    cands
-        .map(|c| (units::edit_distance(name, c), c))
-        .filter(|(d, _)| *d <= limit)
-        .min()
-        .map(|(_, c)| c.clone())
+    cands.map(|c| (units::edit_distance(name, c), c)).filter(|(d, _)| *d <= limit).min().map(|(_, c)| c.clone())
 }
 
 #[derive(Clone, Copy)]

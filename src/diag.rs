@@ -59,10 +59,7 @@ impl Sources {
         &self.files[id.0 as usize]
     }
     pub fn find_path(&self, path: &Path) -> Option<FileId> {
-        self.files
-            .iter()
-            .position(|f| f.path.as_deref() == Some(path))
-            .map(|i| FileId(i as u32))
+        self.files.iter().position(|f| f.path.as_deref() == Some(path)).map(|i| FileId(i as u32))
     }
     pub fn text(&self, span: Span) -> &str {
         let t = &self.get(span.file).text;
@@ -111,15 +108,7 @@ pub struct Diagnostic {
 
 impl Diagnostic {
     pub fn error(code: &'static str, message: impl Into<String>) -> Diagnostic {
-        Diagnostic {
-            severity: Severity::Error,
-            code,
-            message: message.into(),
-            span: None,
-            label: None,
-            notes: Vec::new(),
-            hint: None,
-        }
+        Diagnostic { severity: Severity::Error, code, message: message.into(), span: None, label: None, notes: Vec::new(), hint: None }
     }
     pub fn at(mut self, span: Span) -> Self {
         self.span = Some(span);
@@ -182,7 +171,18 @@ fn snippet(sources: &Sources, span: Span, label: Option<&str>, mark: char, out: 
     let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
     let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
     let raw = text[line_start..line_end].strip_suffix('\r').unwrap_or(&text[line_start..line_end]);
-    let line_text: Vec<char> = raw.chars().map(|c| if c == '\t' { ' ' } else if c.is_control() { '?' } else { c }).collect();
+    let line_text: Vec<char> = raw
+        .chars()
+        .map(|c| {
+            if c == '\t' {
+                ' '
+            } else if c.is_control() {
+                '?'
+            } else {
+                c
+            }
+        })
+        .collect();
     let end = floor_char_boundary(text, (span.end as usize).clamp(start, line_end));
     let width = text[start..end].chars().count().max(1);
     let gutter = line.to_string().len().max(3);

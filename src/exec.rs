@@ -124,8 +124,13 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
             _ => Track::EveryStep,
         })
         .collect();
-    let every: Vec<(usize, u32, Reduction)> =
-        p.outputs.iter().enumerate().filter(|(i, _)| matches!(tracks[*i], Track::EveryStep)).map(|(i, o)| (i, o.slot, o.reduction)).collect();
+    let every: Vec<(usize, u32, Reduction)> = p
+        .outputs
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| matches!(tracks[*i], Track::EveryStep))
+        .map(|(i, o)| (i, o.slot, o.reduction))
+        .collect();
     let firsts: Vec<(usize, u32)> = p
         .outputs
         .iter()
@@ -133,7 +138,8 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
         .filter(|(i, o)| matches!(tracks[*i], Track::Deferred) && o.reduction == Reduction::First)
         .map(|(i, o)| (i, o.slot))
         .collect();
-    let rates: Vec<(usize, usize, bool)> = p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
+    let rates: Vec<(usize, usize, bool)> =
+        p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
     let mut incr = vec![0.0; rates.len()];
     let rates_read_states = rates.iter().any(|&(_, r, _)| is_state(r as u32));
     let nout = p.outputs.len();
@@ -228,7 +234,8 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
     }
     let is_state = |slot: u32| p.states.iter().any(|s| s.slot == slot);
     let nout = p.outputs.len();
-    let rates: Vec<(usize, usize, bool)> = p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
+    let rates: Vec<(usize, usize, bool)> =
+        p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
     let mut incr = vec![[0.0; LANES]; rates.len()];
     let mut acc = vec![[Acc::EMPTY; LANES]; nout];
     let every: Vec<(usize, u32, Reduction)> = p

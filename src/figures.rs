@@ -33,15 +33,25 @@ fn model(id: &str, search: &SearchPath) -> Result<crate::syntax::ast::Model, Str
 /// C_T, for the printed rotor (R = 0.3 m, 4 blades, chord 0.08 m, 960 Kv at 12.6 V in
 /// hover, rho = 1.2163894 kg/m^3), sweeping v_i from 0 to 50 m/s in steps of 0.0625.
 pub fn hover_analysis(dir: &Path, search: &SearchPath) -> Result<Vec<PathBuf>, String> {
-    let rel = ModelFn::new(&model("thesis.hover_relations", search)?, &["radius", "v_i", "rho", "omega", "blades", "chord"]).map_err(|d| format!("{d:?}"))?;
+    let rel = ModelFn::new(&model("thesis.hover_relations", search)?, &["radius", "v_i", "rho", "omega", "blades", "chord"])
+        .map_err(|d| format!("{d:?}"))?;
     let speed = ModelFn::new(&model("thesis.rotor_speed", search)?, &["Kv", "battery", "radius", "a"]).map_err(|d| format!("{d:?}"))?;
     let mut scratch = Vec::new();
     let rpm_per_volt = 2.0 * std::f64::consts::PI / 60.0;
     let sp = speed.eval(&[960.0 * rpm_per_volt, 12.6, 0.3, 339.377285450868], &mut scratch);
     let omega = sp[speed.output("omega").unwrap()];
     let col = |n: &str| rel.output(n).unwrap();
-    let (dl, pl, ct, cp, cp1, cp115, fm, fm1, fm115) =
-        (col("disk_loading"), col("power_loading"), col("C_T"), col("C_P"), col("C_P_k1"), col("C_P_k115"), col("FM_simple"), col("FM_k1"), col("FM_k115"));
+    let (dl, pl, ct, cp, cp1, cp115, fm, fm1, fm115) = (
+        col("disk_loading"),
+        col("power_loading"),
+        col("C_T"),
+        col("C_P"),
+        col("C_P_k1"),
+        col("C_P_k115"),
+        col("FM_simple"),
+        col("FM_k1"),
+        col("FM_k115"),
+    );
     let rows: Vec<Vec<f64>> = (0..=800).map(|i| rel.eval(&[0.3, i as f64 * 0.0625, 1.2163894, omega, 4.0, 0.08], &mut scratch)).collect();
     let pts = |x: usize, y: usize, ys: f64| rows.iter().map(|r| (r[x], r[y] * ys)).collect::<Vec<_>>();
     let mut out = Vec::new();
@@ -64,7 +74,11 @@ pub fn hover_analysis(dir: &Path, search: &SearchPath) -> Result<Vec<PathBuf>, S
         y_range: Some((0.0, rows.iter().filter(|r| r[ct] <= 0.01).map(|r| r[cp115]).fold(0.0f64, f64::max) * 1.1)),
         series: vec![
             Series { style: Style::Dashed, ..Series::new("Simplified Momentum Theory", pts(ct, cp, 1.0)) },
-            Series { style: Style::Dotted, width: 2.5, ..Series::new("Modified Momentum Theory, k = 1, C_d0 = 0.01 (Ideal Losses)", pts(ct, cp1, 1.0)) },
+            Series {
+                style: Style::Dotted,
+                width: 2.5,
+                ..Series::new("Modified Momentum Theory, k = 1, C_d0 = 0.01 (Ideal Losses)", pts(ct, cp1, 1.0))
+            },
             Series::new("Modified Momentum Theory, k = 1.15, C_d0 = 0.01 (Non-Ideal Losses)", pts(ct, cp115, 1.0)),
         ],
         legend: Legend::TopLeft,
@@ -79,9 +93,17 @@ pub fn hover_analysis(dir: &Path, search: &SearchPath) -> Result<Vec<PathBuf>, S
         y_range: Some((0.0, 1.05)),
         series: vec![
             Series::new("Maximum FM = 1", pts(ct, fm, 1.0)),
-            Series { style: Style::Dotted, width: 2.5, ..Series::new("Modified Momentum Theory, k = 1, C_d0 = 0.01 (Ideal Losses)", pts(ct, fm1, 1.0)) },
+            Series {
+                style: Style::Dotted,
+                width: 2.5,
+                ..Series::new("Modified Momentum Theory, k = 1, C_d0 = 0.01 (Ideal Losses)", pts(ct, fm1, 1.0))
+            },
             Series::new("Modified Momentum Theory, k = 1.15, C_d0 = 0.01 (Non-Ideal Losses)", pts(ct, fm115, 1.0)),
-            Series { style: Style::Dashed, color: Some("#555555".into()), ..Series::new("FM = 1/k", vec![(0.0, 1.0 / 1.15), (0.025, 1.0 / 1.15)]) },
+            Series {
+                style: Style::Dashed,
+                color: Some("#555555".into()),
+                ..Series::new("FM = 1/k", vec![(0.0, 1.0 / 1.15), (0.025, 1.0 / 1.15)])
+            },
         ],
         legend: Legend::BottomRight,
         annotations: Vec::new(),
@@ -144,7 +166,10 @@ pub fn sweep_plots(results: &Path, dir: &Path, tops: &[usize], feasible_only: bo
     let cols: Vec<String> = head.split(',').map(String::from).collect();
     let skip = ["point", "cost", "feasible", "violated"];
     let axes: Vec<usize> = (0..cols.len()).filter(|i| !skip.contains(&cols[*i].as_str())).collect();
-    let (ci, fi) = (cols.iter().position(|c| c == "cost").ok_or("no cost column")?, cols.iter().position(|c| c == "feasible").ok_or("no feasible column")?);
+    let (ci, fi) = (
+        cols.iter().position(|c| c == "cost").ok_or("no cost column")?,
+        cols.iter().position(|c| c == "feasible").ok_or("no feasible column")?,
+    );
     let units: Vec<String> = std::fs::read_to_string(results.join("sweep.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
@@ -223,7 +248,11 @@ pub fn sweep_plots(results: &Path, dir: &Path, tops: &[usize], feasible_only: bo
         .iter()
         .map(|i| {
             let u = units.get(*i).map(|s| s.as_str()).unwrap_or("");
-            if u.is_empty() || u == "1" { cols[*i].clone() } else { format!("{} ({u})", cols[*i]) }
+            if u.is_empty() || u == "1" {
+                cols[*i].clone()
+            } else {
+                format!("{} ({u})", cols[*i])
+            }
         })
         .collect();
     let which = if feasible_only { "feasible designs" } else { "designs" };
@@ -233,7 +262,11 @@ pub fn sweep_plots(results: &Path, dir: &Path, tops: &[usize], feasible_only: bo
     for &top in tops {
         let highlight: Vec<usize> = rank_of_line.iter().enumerate().filter(|(_, r)| r.is_some_and(|k| k < top)).map(|(i, _)| i).collect();
         let p = ParallelCoordinates {
-            title: if top == 0 { "Normalised parallel coordinates of the design sweep".into() } else { format!("Normalised parallel coordinates: the {} lowest-cost feasible designs", group(top as u64)) },
+            title: if top == 0 {
+                "Normalised parallel coordinates of the design sweep".into()
+            } else {
+                format!("Normalised parallel coordinates: the {} lowest-cost feasible designs", group(top as u64))
+            },
             axes: labels.iter().zip(&values).map(|(l, v)| Axis { label: l.clone(), values: v.clone() }).collect(),
             lines: rank_of_line.len(),
             highlight,

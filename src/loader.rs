@@ -75,7 +75,11 @@ fn project_models_dir(anchor: Option<&Path>) -> Option<PathBuf> {
     let start = match anchor {
         Some(a) => {
             let a = std::fs::canonicalize(a).unwrap_or_else(|_| a.to_path_buf());
-            if a.is_dir() { a } else { a.parent()?.to_path_buf() }
+            if a.is_dir() {
+                a
+            } else {
+                a.parent()?.to_path_buf()
+            }
         }
         None => std::env::current_dir().ok()?,
     };
@@ -262,9 +266,8 @@ pub fn read_source(path: &Path) -> Result<String, String> {
         return Err(format!("the file is {} bytes, more than the {} bytes rdaa accepts", meta.len(), syntax_limit()));
     }
     let bytes = std::fs::read(path).map_err(|e| io_reason(&e))?;
-    String::from_utf8(bytes).map_err(|e| {
-        format!("it is not UTF-8 text (invalid byte at offset {}); is it a binary file?", e.utf8_error().valid_up_to())
-    })
+    String::from_utf8(bytes)
+        .map_err(|e| format!("it is not UTF-8 text (invalid byte at offset {}); is it a binary file?", e.utf8_error().valid_up_to()))
 }
 
 fn syntax_limit() -> usize {
@@ -384,7 +387,12 @@ impl Loader<'_> {
             let roots: Vec<String> = self.search.roots.iter().map(|r| r.describe()).collect();
             let mut d = at(Diagnostic::error("E0206", format!("model module `{}` not found", id.name)))
                 .label(format!("looked for {}", id_to_rel(&id.name)));
-            let near = self.search.all_ids().into_iter().filter(|c| crate::units::edit_distance(c, &id.name) <= 3).min_by_key(|c| crate::units::edit_distance(c, &id.name));
+            let near = self
+                .search
+                .all_ids()
+                .into_iter()
+                .filter(|c| crate::units::edit_distance(c, &id.name) <= 3)
+                .min_by_key(|c| crate::units::edit_distance(c, &id.name));
             d = d.hint(match near {
                 Some(n) => format!("did you mean `{n}`? searched: {}", roots.join("; ")),
                 None => format!("searched: {}; add a folder with --models DIR", roots.join("; ")),
@@ -433,7 +441,14 @@ impl Loader<'_> {
 }
 
 /// Adds a named item, or reports a second definition of its name (both places shown).
-fn push_unique<T>(list: &mut Vec<Sourced<T>>, item: T, name: fn(&T) -> &ast::Ident, what: &str, file: FileId, errors: &mut Vec<Diagnostic>) {
+fn push_unique<T>(
+    list: &mut Vec<Sourced<T>>,
+    item: T,
+    name: fn(&T) -> &ast::Ident,
+    what: &str,
+    file: FileId,
+    errors: &mut Vec<Diagnostic>,
+) {
     if let Some(prev) = list.iter().find(|p| name(&p.item).name == name(&item).name) {
         let n = name(&item);
         errors.push(

@@ -39,9 +39,8 @@ pub fn order(nodes: &[Node]) -> Result<Vec<usize>, Vec<Diagnostic>> {
             members.sort();
             let names: Vec<String> = members.iter().map(|m| format!("{} `{}`", nodes[*m].kind, nodes[*m].name)).collect();
             let first = &nodes[members[0]];
-            let mut d = Diagnostic::error("E0501", format!("dependency cycle: {}", names.join(" -> ")))
-                .at(first.span)
-                .label("part of the cycle");
+            let mut d =
+                Diagnostic::error("E0501", format!("dependency cycle: {}", names.join(" -> "))).at(first.span).label("part of the cycle");
             for m in &members {
                 for (dep, s) in &nodes[*m].deps {
                     if members.contains(dep) {

@@ -126,7 +126,11 @@ pub fn mission(m: &ast::Mission, diags: &mut Vec<Diagnostic>) -> Option<MissionD
     let mut at = point(&mut b, &m.start);
     let mut legs = Vec::new();
     if m.legs.is_empty() {
-        b.error(Diagnostic::error("E0403", format!("mission `{}` has no legs", m.name.name)).at(m.name.span).hint("add legs such as `climb to (0 m, 0 m, 250 ft) in 1 min`"));
+        b.error(
+            Diagnostic::error("E0403", format!("mission `{}` has no legs", m.name.name))
+                .at(m.name.span)
+                .hint("add legs such as `climb to (0 m, 0 m, 250 ft) in 1 min`"),
+        );
     }
     for (i, leg) in m.legs.iter().enumerate() {
         let dur = const_expr(&mut b, &leg.duration, time, "a leg duration");
@@ -200,11 +204,7 @@ pub fn mission(m: &ast::Mission, diags: &mut Vec<Diagnostic>) -> Option<MissionD
     }
     let ok = b.diags.is_empty();
     diags.append(&mut b.diags);
-    ok.then(|| MissionData {
-        name: m.name.name.clone(),
-        title: m.title.as_ref().map(|t| t.value.clone()).unwrap_or_default(),
-        legs,
-    })
+    ok.then(|| MissionData { name: m.name.name.clone(), title: m.title.as_ref().map(|t| t.value.clone()).unwrap_or_default(), legs })
 }
 
 // ---------------------------------------------------------------- geometries
@@ -226,7 +226,10 @@ pub fn resolve_geometry(world: &World, name: &ast::Ident, overrides: &[ast::Para
             let mut d = Diagnostic::error("E0410", format!("unknown geometry `{}`", name.name)).at(name.span);
             d = match crate::compile::closest(&name.name, names.iter()) {
                 Some(s) => d.hint(format!("did you mean `{s}`?")),
-                None => d.hint(format!("geometries defined: {}", if names.is_empty() { "(none; import a file that defines some)".into() } else { names.join(", ") })),
+                None => d.hint(format!(
+                    "geometries defined: {}",
+                    if names.is_empty() { "(none; import a file that defines some)".into() } else { names.join(", ") }
+                )),
             };
             diags.push(d);
             return None;
@@ -276,7 +279,10 @@ pub fn resolve_geometry(world: &World, name: &ast::Ident, overrides: &[ast::Para
         let mut seen: Vec<&str> = Vec::new();
         for p in &g.item.params {
             if seen.contains(&p.name.name.as_str()) {
-                diags.push(Diagnostic::error("E0413", format!("parameter `{}` is defined twice in geometry `{}`", p.name.name, g.item.name.name)).at(p.name.span));
+                diags.push(
+                    Diagnostic::error("E0413", format!("parameter `{}` is defined twice in geometry `{}`", p.name.name, g.item.name.name))
+                        .at(p.name.span),
+                );
             }
             seen.push(&p.name.name);
             put(p, false, diags);
@@ -304,9 +310,12 @@ pub fn compile_geometry(b: &mut Builder, g: &GeometryDef, scope: &Scope, design_
             if let Some(unit) = b.unit(u) {
                 if !fits(&v.ty, &unit.dim) {
                     b.error(
-                        Diagnostic::error("E0414", format!("parameter `{}` is declared {} but its value is {}", p.name.name, unit.dim, show_ty(&v.ty)))
-                            .at(p.value.span)
-                            .note(u.span, "declared here"),
+                        Diagnostic::error(
+                            "E0414",
+                            format!("parameter `{}` is declared {} but its value is {}", p.name.name, unit.dim, show_ty(&v.ty)),
+                        )
+                        .at(p.value.span)
+                        .note(u.span, "declared here"),
                     );
                     sc.poisoned.insert(p.name.name.clone());
                     continue;
@@ -379,123 +388,141 @@ pub fn inline_model_with(
     };
     for m in &model.members {
         'member: {
-        match m {
-            ModelMember::Input { name, unit, default } => {
-                let Some(u) = b.unit(unit) else {
-                    ok = false;
-                    break 'member;
-                };
-                let bound = bindings.iter().find(|(n, _)| n.name == name.name);
-                let v = match (bound, default) {
-                    (Some((n, v)), _) => {
-                        if !fits(&v.ty, &u.dim) {
-                            b.error(
+            match m {
+                ModelMember::Input { name, unit, default } => {
+                    let Some(u) = b.unit(unit) else {
+                        ok = false;
+                        break 'member;
+                    };
+                    let bound = bindings.iter().find(|(n, _)| n.name == name.name);
+                    let v = match (bound, default) {
+                        (Some((n, v)), _) => {
+                            if !fits(&v.ty, &u.dim) {
+                                b.error(
                                 Diagnostic::error("E0422", format!("input `{}` of `{}` expects {}, the binding is {}", name.name, model.id.name, u.dim, show_ty(&v.ty)))
                                     .at(n.span)
                                     .label(format!("bound to {}", show_ty(&v.ty)))
                                     .note(unit.span, format!("declared {}", u.dim))
                                     .hint("convert the bound value, or if the mismatch is deliberate write `(...) as UNIT because \"reason\"`"),
                             );
-                            ok = false;
-                            break 'member;
+                                ok = false;
+                                break 'member;
+                            }
+                            Val { ty: Ty::Num(u.dim), ..*v }
                         }
-                        Val { ty: Ty::Num(u.dim), ..*v }
-                    }
-                    (None, Some(_)) if varied.contains_key(&name.name) => {
-                        Val { ty: Ty::Num(u.dim), var: Var::Design, op: Operand::Slot(varied[&name.name]) }
-                    }
-                    (None, Some(def)) => {
-                        let Some(v) = b.expr(def, &Scope { what: "model", ..Scope::default() }) else {
-                            ok = false;
-                            break 'member;
-                        };
-                        if !fits(&v.ty, &u.dim) {
-                            b.error(Diagnostic::error("E0423", format!("the default of input `{}` is {}, declared {}", name.name, show_ty(&v.ty), u.dim)).at(def.span));
-                            ok = false;
-                            break 'member;
+                        (None, Some(_)) if varied.contains_key(&name.name) => {
+                            Val { ty: Ty::Num(u.dim), var: Var::Design, op: Operand::Slot(varied[&name.name]) }
                         }
-                        Val { ty: Ty::Num(u.dim), ..v }
-                    }
-                    (None, None) => {
-                        b.error(
-                            Diagnostic::error("E0424", format!("input `{}` of model `{}` is not bound", name.name, model.id.name))
-                                .at(at)
-                                .label("in this stage")
-                                .note(name.span, format!("input declared here ({})", u.dim))
-                                .hint(format!("add `{} = <expression>` to the stage's bindings", name.name)),
-                        );
-                        ok = false;
-                        break 'member;
-                    }
-                };
-                define(b, &mut scope, name, v);
-            }
-            ModelMember::Output { name, unit } => {
-                if let Some(u) = b.unit(unit) {
-                    if declared_out.insert(name.name.clone(), (u.dim, name.span)).is_some() {
-                        b.error(Diagnostic::error("E0425", format!("output `{}` is declared twice", name.name)).at(name.span));
-                    }
-                } else {
-                    ok = false;
-                }
-            }
-            ModelMember::Let { name, unit, value } => {
-                let Some(v) = b.expr(value, &scope) else {
-                    ok = false;
-                    break 'member;
-                };
-                let mut v = v;
-                if let Some(u) = unit {
-                    if let Some(un) = b.unit(u) {
-                        if !fits(&v.ty, &un.dim) {
+                        (None, Some(def)) => {
+                            let Some(v) = b.expr(def, &Scope { what: "model", ..Scope::default() }) else {
+                                ok = false;
+                                break 'member;
+                            };
+                            if !fits(&v.ty, &u.dim) {
+                                b.error(
+                                    Diagnostic::error(
+                                        "E0423",
+                                        format!("the default of input `{}` is {}, declared {}", name.name, show_ty(&v.ty), u.dim),
+                                    )
+                                    .at(def.span),
+                                );
+                                ok = false;
+                                break 'member;
+                            }
+                            Val { ty: Ty::Num(u.dim), ..v }
+                        }
+                        (None, None) => {
                             b.error(
-                                Diagnostic::error("E0426", format!("`{}` is declared {} but its value is {}", name.name, un.dim, show_ty(&v.ty)))
-                                    .at(value.span)
-                                    .label(format!("this is {}", show_ty(&v.ty)))
-                                    .note(u.span, "declared here"),
+                                Diagnostic::error("E0424", format!("input `{}` of model `{}` is not bound", name.name, model.id.name))
+                                    .at(at)
+                                    .label("in this stage")
+                                    .note(name.span, format!("input declared here ({})", u.dim))
+                                    .hint(format!("add `{} = <expression>` to the stage's bindings", name.name)),
                             );
                             ok = false;
                             break 'member;
                         }
-                        v = Val { ty: Ty::Num(un.dim), ..v };
+                    };
+                    define(b, &mut scope, name, v);
+                }
+                ModelMember::Output { name, unit } => {
+                    if let Some(u) = b.unit(unit) {
+                        if declared_out.insert(name.name.clone(), (u.dim, name.span)).is_some() {
+                            b.error(Diagnostic::error("E0425", format!("output `{}` is declared twice", name.name)).at(name.span));
+                        }
+                    } else {
+                        ok = false;
                     }
                 }
-                define(b, &mut scope, name, v);
-            }
-            ModelMember::Assign { name, value } => {
-                let Some(&(dim, _)) = declared_out.get(&name.name) else {
-                    let msg = if inputs.contains(&name.name.as_str()) {
-                        format!("`{}` is an input of `{}` and cannot be assigned", name.name, model.id.name)
-                    } else {
-                        format!("`{}` is not a declared output of `{}`", name.name, model.id.name)
+                ModelMember::Let { name, unit, value } => {
+                    let Some(v) = b.expr(value, &scope) else {
+                        ok = false;
+                        break 'member;
                     };
-                    b.error(Diagnostic::error("E0427", msg).at(name.span).hint(format!("declare it first with `out {}: <unit>`, or use `let` for a local value", name.name)));
-                    ok = false;
-                    break 'member;
-                };
-                let Some(v) = b.expr(value, &scope) else {
-                    ok = false;
-                    break 'member;
-                };
-                if !fits(&v.ty, &dim) {
-                    b.error(
-                        Diagnostic::error("E0428", format!("output `{}` is declared {} but is assigned {}", name.name, dim, show_ty(&v.ty)))
+                    let mut v = v;
+                    if let Some(u) = unit {
+                        if let Some(un) = b.unit(u) {
+                            if !fits(&v.ty, &un.dim) {
+                                b.error(
+                                    Diagnostic::error(
+                                        "E0426",
+                                        format!("`{}` is declared {} but its value is {}", name.name, un.dim, show_ty(&v.ty)),
+                                    )
+                                    .at(value.span)
+                                    .label(format!("this is {}", show_ty(&v.ty)))
+                                    .note(u.span, "declared here"),
+                                );
+                                ok = false;
+                                break 'member;
+                            }
+                            v = Val { ty: Ty::Num(un.dim), ..v };
+                        }
+                    }
+                    define(b, &mut scope, name, v);
+                }
+                ModelMember::Assign { name, value } => {
+                    let Some(&(dim, _)) = declared_out.get(&name.name) else {
+                        let msg = if inputs.contains(&name.name.as_str()) {
+                            format!("`{}` is an input of `{}` and cannot be assigned", name.name, model.id.name)
+                        } else {
+                            format!("`{}` is not a declared output of `{}`", name.name, model.id.name)
+                        };
+                        b.error(
+                            Diagnostic::error("E0427", msg)
+                                .at(name.span)
+                                .hint(format!("declare it first with `out {}: <unit>`, or use `let` for a local value", name.name)),
+                        );
+                        ok = false;
+                        break 'member;
+                    };
+                    let Some(v) = b.expr(value, &scope) else {
+                        ok = false;
+                        break 'member;
+                    };
+                    if !fits(&v.ty, &dim) {
+                        b.error(
+                            Diagnostic::error(
+                                "E0428",
+                                format!("output `{}` is declared {} but is assigned {}", name.name, dim, show_ty(&v.ty)),
+                            )
                             .at(value.span)
                             .label(format!("this is {}", show_ty(&v.ty)))
                             .note(declared_out[&name.name].1, format!("declared {dim}"))
-                            .hint("fix the formula, or if the printed model really mixes dimensions write `(...) as UNIT because \"reason\"`"),
-                    );
-                    ok = false;
-                    break 'member;
+                            .hint(
+                                "fix the formula, or if the printed model really mixes dimensions write `(...) as UNIT because \"reason\"`",
+                            ),
+                        );
+                        ok = false;
+                        break 'member;
+                    }
+                    if outputs.contains_key(&name.name) {
+                        b.error(Diagnostic::error("E0429", format!("output `{}` is assigned twice", name.name)).at(name.span));
+                    }
+                    let v = Val { ty: Ty::Num(dim), ..v };
+                    outputs.insert(name.name.clone(), v);
+                    define(b, &mut scope, name, v);
                 }
-                if outputs.contains_key(&name.name) {
-                    b.error(Diagnostic::error("E0429", format!("output `{}` is assigned twice", name.name)).at(name.span));
-                }
-                let v = Val { ty: Ty::Num(dim), ..v };
-                outputs.insert(name.name.clone(), v);
-                define(b, &mut scope, name, v);
             }
-        }
         }
         // A definition that failed poisons its name, so its uses add no follow-on errors.
         if let ModelMember::Input { name, .. } | ModelMember::Let { name, .. } | ModelMember::Assign { name, .. } = m {
@@ -506,7 +533,11 @@ pub fn inline_model_with(
     }
     for (n, (_, span)) in &declared_out {
         if !outputs.contains_key(n) && ok {
-            b.error(Diagnostic::error("E0430", format!("output `{n}` of model `{}` is never assigned", model.id.name)).at(*span).hint(format!("add `{n} = <expression>`")));
+            b.error(
+                Diagnostic::error("E0430", format!("output `{n}` of model `{}` is never assigned", model.id.name))
+                    .at(*span)
+                    .hint(format!("add `{n} = <expression>`")),
+            );
             ok = false;
         }
     }
@@ -644,7 +675,13 @@ pub struct Compiled {
 }
 
 /// Compiles `pipe` for geometry `g`.
-pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, atmospheres: &Arc<Vec<Atmosphere>>, design_inputs: &[String]) -> Compiled {
+pub fn compile_pipeline(
+    world: &World,
+    pipe: &ast::Pipeline,
+    g: &GeometryDef,
+    atmospheres: &Arc<Vec<Atmosphere>>,
+    design_inputs: &[String],
+) -> Compiled {
     let mut b = Builder::new(atmospheres.as_ref().clone());
     let mut scope = Scope { what: "pipeline", ..Scope::default() };
     for (i, a) in world.atmospheres.iter().enumerate() {
@@ -713,7 +750,11 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                 continue;
             }
             if iv.var > Var::Design {
-                b.error(Diagnostic::error("E0441", format!("the initial value of state `{}` must not depend on the leg", name.name)).at(init.span).label(format!("this is {}", iv.var.name())));
+                b.error(
+                    Diagnostic::error("E0441", format!("the initial value of state `{}` must not depend on the leg", name.name))
+                        .at(init.span)
+                        .label(format!("this is {}", iv.var.name())),
+                );
                 continue;
             }
             if states.iter().any(|s| s.0.name == name.name) {
@@ -766,7 +807,11 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
     for (i, n) in nodes.iter().enumerate() {
         if let Some(j) = nodes.iter().position(|x| x.name == n.name) {
             if j != i {
-                b.error(Diagnostic::error("E0443", format!("`{}` is defined twice in pipeline `{}`", n.name, pipe.name.name)).at(n.span).note(nodes[j].span, "first definition"));
+                b.error(
+                    Diagnostic::error("E0443", format!("`{}` is defined twice in pipeline `{}`", n.name, pipe.name.name))
+                        .at(n.span)
+                        .note(nodes[j].span, "first definition"),
+                );
             }
         }
         if scope.locals.contains_key(&n.name) {
@@ -825,7 +870,14 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                 if let Some(u) = unit {
                     if let Some(un) = b.unit(u) {
                         if !fits(&v.ty, &un.dim) {
-                            b.error(Diagnostic::error("E0426", format!("`{}` is declared {} but its value is {}", name.name, un.dim, show_ty(&v.ty))).at(value.span).note(u.span, "declared here"));
+                            b.error(
+                                Diagnostic::error(
+                                    "E0426",
+                                    format!("`{}` is declared {} but its value is {}", name.name, un.dim, show_ty(&v.ty)),
+                                )
+                                .at(value.span)
+                                .note(u.span, "declared here"),
+                            );
                             continue;
                         }
                         v = Val { ty: Ty::Num(un.dim), ..v };
@@ -849,16 +901,23 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                     if scope.poisoned.contains(&name.name) {
                         continue;
                     }
-                    b.error(Diagnostic::error("E0445", format!("`rate {}` names no state", name.name)).at(name.span).hint(format!("declare `state {}: <unit> = <initial value>`", name.name)));
+                    b.error(
+                        Diagnostic::error("E0445", format!("`rate {}` names no state", name.name))
+                            .at(name.span)
+                            .hint(format!("declare `state {}: <unit> = <initial value>`", name.name)),
+                    );
                     continue;
                 };
                 let Some(v) = b.expr(value, &scope) else { continue };
                 let want = states[si].1.div(&Dim::base(2)).unwrap_or(Dim::NONE);
                 if !fits(&v.ty, &want) {
                     b.error(
-                        Diagnostic::error("E0446", format!("the rate of `{}` must be {} (its unit per second), found {}", name.name, want, show_ty(&v.ty)))
-                            .at(value.span)
-                            .label(format!("this is {}", show_ty(&v.ty))),
+                        Diagnostic::error(
+                            "E0446",
+                            format!("the rate of `{}` must be {} (its unit per second), found {}", name.name, want, show_ty(&v.ty)),
+                        )
+                        .at(value.span)
+                        .label(format!("this is {}", show_ty(&v.ty))),
                     );
                     continue;
                 }
@@ -885,7 +944,11 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                         if refs_poisoned(value, &scope) {
                             continue;
                         }
-                        b.error(Diagnostic::error("E0448", "`end(...)` takes the name of a state").at(value.span).hint("`end(mass)` reports the state's value after the last step"));
+                        b.error(
+                            Diagnostic::error("E0448", "`end(...)` takes the name of a state")
+                                .at(value.span)
+                                .hint("`end(mass)` reports the state's value after the last step"),
+                        );
                         continue;
                     };
                     (states[si].1, states[si].0.slot, Some(si))
@@ -909,7 +972,10 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                             b.error(
                                 Diagnostic::error("E0450", format!("output `{}` is {}, it cannot be shown in {}", name.name, dim, un.dim))
                                     .at(u.span)
-                                    .note(*reduction_span, if *reduction == Reduction::Integral { "integral multiplies by time" } else { "reduced here" }),
+                                    .note(
+                                        *reduction_span,
+                                        if *reduction == Reduction::Integral { "integral multiplies by time" } else { "reduced here" },
+                                    ),
                             );
                             continue;
                         }
@@ -921,13 +987,38 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
                     b.error(Diagnostic::error("E0451", format!("output `{}` is defined twice", name.name)).at(name.span));
                     continue;
                 }
-                outputs.push(OutputSpec { name: name.name.clone(), span: name.span, dim, reduction: *reduction, slot, state, scale, offset, unit: label });
+                outputs.push(OutputSpec {
+                    name: name.name.clone(),
+                    span: name.span,
+                    dim,
+                    reduction: *reduction,
+                    slot,
+                    state,
+                    scale,
+                    offset,
+                    unit: label,
+                });
             }
             _ => {}
         }
     }
     const TABLE_COLUMNS: [&str; 16] = [
-        "case", "geometry", "mission", "leg", "kind", "label", "duration_s", "length_m", "speed_m_s", "vrate_m_s", "fpa_deg", "legs", "steps", "point", "cost", "feasible",
+        "case",
+        "geometry",
+        "mission",
+        "leg",
+        "kind",
+        "label",
+        "duration_s",
+        "length_m",
+        "speed_m_s",
+        "vrate_m_s",
+        "fpa_deg",
+        "legs",
+        "steps",
+        "point",
+        "cost",
+        "feasible",
     ];
     for o in &outputs {
         if TABLE_COLUMNS.contains(&o.name.as_str()) {
@@ -942,10 +1033,24 @@ pub fn compile_pipeline(world: &World, pipe: &ast::Pipeline, g: &GeometryDef, at
     // reported nothing would silently drop a column).
     let declared = pipe.members.iter().filter(|m| matches!(m, PipelineMember::Output { .. })).count();
     if b.diags.is_empty() && outputs.len() != declared {
-        b.error(Diagnostic::error("E0001", format!("internal error: {} of the outputs of pipeline `{}` could not be compiled", declared - outputs.len(), pipe.name.name)).at(pipe.name.span));
+        b.error(
+            Diagnostic::error(
+                "E0001",
+                format!(
+                    "internal error: {} of the outputs of pipeline `{}` could not be compiled",
+                    declared - outputs.len(),
+                    pipe.name.name
+                ),
+            )
+            .at(pipe.name.span),
+        );
     }
     if outputs.is_empty() && b.diags.is_empty() {
-        b.error(Diagnostic::error("E0452", format!("pipeline `{}` has no outputs", pipe.name.name)).at(pipe.name.span).hint("add e.g. `output fuel_kg = integral(mdot) [kg]`"));
+        b.error(
+            Diagnostic::error("E0452", format!("pipeline `{}` has no outputs", pipe.name.name))
+                .at(pipe.name.span)
+                .hint("add e.g. `output fuel_kg = integral(mdot) [kg]`"),
+        );
     }
     let graph = PipelineGraph { name: pipe.name.name.clone(), nodes, sinks };
     if !b.diags.is_empty() {
@@ -1065,9 +1170,15 @@ pub fn atmospheres(world: &World, diags: &mut Vec<Diagnostic>) -> Vec<Atmosphere
                             Diagnostic::error("E0460", format!("cannot load atmosphere table `{}`: {msg}", s.value))
                                 .at(s.span)
                                 .label(format!("read from {}", crate::loader::shown_path(&path)))
-                                .hint("a table is a CSV with headers like `altitude [m],density [kg/m^3]`; paths are relative to this file"),
+                                .hint(
+                                    "a table is a CSV with headers like `altitude [m],density [kg/m^3]`; paths are relative to this file",
+                                ),
                         );
-                        Atmosphere::Table(atmosphere::Table { name: String::new(), altitude: vec![0.0, 1.0], columns: vec![None; atmosphere::QUANTITIES.len()] })
+                        Atmosphere::Table(atmosphere::Table {
+                            name: String::new(),
+                            altitude: vec![0.0, 1.0],
+                            columns: vec![None; atmosphere::QUANTITIES.len()],
+                        })
                     }
                 }
             }
@@ -1121,7 +1232,10 @@ pub fn check(world: &World, which: Option<&str>) -> (Option<Study>, Vec<Diagnost
         (None, 1) => Some(&world.studies[0]),
         (None, _) => {
             let names: Vec<&str> = world.studies.iter().map(|s| s.item.name.name.as_str()).collect();
-            diags.push(Diagnostic::error("E0470", format!("the file defines {} studies; choose one with --study", names.len())).hint(format!("studies: {}", names.join(", "))));
+            diags.push(
+                Diagnostic::error("E0470", format!("the file defines {} studies; choose one with --study", names.len()))
+                    .hint(format!("studies: {}", names.join(", "))),
+            );
             None
         }
         (Some(n), _) => match world.studies.iter().find(|s| s.item.name.name == n) {
@@ -1141,7 +1255,11 @@ pub fn check(world: &World, which: Option<&str>) -> (Option<Study>, Vec<Diagnost
     let step = match &s.step {
         Some(e) => const_expr(&mut b, e, Dim::base(2), "the integrator step"),
         None => {
-            b.error(Diagnostic::error("E0472", format!("study `{}` has no integrator", s.name.name)).at(s.name.span).hint("add `integrator euler step 1 s`"));
+            b.error(
+                Diagnostic::error("E0472", format!("study `{}` has no integrator", s.name.name))
+                    .at(s.name.span)
+                    .hint("add `integrator euler step 1 s`"),
+            );
             None
         }
     };
@@ -1155,7 +1273,11 @@ pub fn check(world: &World, which: Option<&str>) -> (Option<Study>, Vec<Diagnost
     let mut cases = Vec::new();
     let mut graphs: Vec<PipelineGraph> = Vec::new();
     if s.runs.is_empty() {
-        diags.push(Diagnostic::error("E0474", format!("study `{}` runs nothing", s.name.name)).at(s.name.span).hint("add `run <pipeline> on <geometries> over <missions>`"));
+        diags.push(
+            Diagnostic::error("E0474", format!("study `{}` runs nothing", s.name.name))
+                .at(s.name.span)
+                .hint("add `run <pipeline> on <geometries> over <missions>`"),
+        );
     }
     for run in &s.runs {
         let Some(pipe) = world.pipeline(&run.pipeline.name) else {
@@ -1196,7 +1318,12 @@ pub fn check(world: &World, which: Option<&str>) -> (Option<Study>, Vec<Diagnost
             if let Some(p) = c.program {
                 programs.push(p);
                 for &mi in &mission_idx {
-                    cases.push(Case { case: pipe.item.name.name.clone(), geometry: def.name.clone(), mission: mi, program: programs.len() - 1 });
+                    cases.push(Case {
+                        case: pipe.item.name.name.clone(),
+                        geometry: def.name.clone(),
+                        mission: mi,
+                        program: programs.len() - 1,
+                    });
                 }
             }
         }

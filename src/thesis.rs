@@ -206,10 +206,8 @@ pub fn compare(dir: &Path) -> Result<Report, String> {
     let missions = read_csv(&dir.join("missions.csv"))?;
     let tables: Tables = serde_json::from_str(TABLES_JSON).map_err(|e| format!("tables.json: {e}"))?;
     let errata: Errata = serde_json::from_str(ERRATA_JSON).map_err(|e| format!("errata.json: {e}"))?;
-    let leg_index: HashMap<(String, String, String, String), &HashMap<String, String>> = legs
-        .iter()
-        .map(|r| ((r["case"].clone(), r["geometry"].clone(), r["mission"].clone(), r["leg"].clone()), r))
-        .collect();
+    let leg_index: HashMap<(String, String, String, String), &HashMap<String, String>> =
+        legs.iter().map(|r| ((r["case"].clone(), r["geometry"].clone(), r["mission"].clone(), r["leg"].clone()), r)).collect();
     let mission_index: HashMap<(String, String, String), &HashMap<String, String>> =
         missions.iter().map(|r| ((r["case"].clone(), r["geometry"].clone(), r["mission"].clone()), r)).collect();
     let mut cells = Vec::new();
@@ -225,8 +223,13 @@ pub fn compare(dir: &Path) -> Result<Report, String> {
                 _ => label.clone(),
             };
             let mission = mission_of(&held);
-            let mut rows: Vec<(String, String)> =
-                col.legs_text.iter().enumerate().filter(|(_, s)| s.as_str() != "-").map(|(i, s)| ((i + 1).to_string(), s.clone())).collect();
+            let mut rows: Vec<(String, String)> = col
+                .legs_text
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.as_str() != "-")
+                .map(|(i, s)| ((i + 1).to_string(), s.clone()))
+                .collect();
             if t.has_total {
                 if let Some(tt) = &col.total_text {
                     rows.push(("total".into(), tt.clone()));
@@ -245,7 +248,11 @@ pub fn compare(dir: &Path) -> Result<Report, String> {
                     let rate = num(r, "mdot_end_kg_s")?;
                     // A per-leg fuel cell is the printed delta_mass_fuel: the last second's
                     // rate times the leg's seconds (NOTES.md, reading 4).
-                    if t.quantity == "fuel" { rate * num(r, "duration_s")? } else { rate }
+                    if t.quantity == "fuel" {
+                        rate * num(r, "duration_s")?
+                    } else {
+                        rate
+                    }
                 };
                 let ours = format_like(value, &printed);
                 let v = verdict(value, &printed, &ours);
@@ -280,7 +287,15 @@ pub fn compare(dir: &Path) -> Result<Report, String> {
         summaries.push(sum);
     }
     summaries.sort_by(|a, b| table_order(&a.table).cmp(&table_order(&b.table)));
-    Ok(Report { cells, tables: summaries, column_swaps: errata.column_swaps.iter().map(|s| format!("{}: {} swapped in {}", s.id, s.labels.join(" <-> "), s.tables.join(", "))).collect() })
+    Ok(Report {
+        cells,
+        tables: summaries,
+        column_swaps: errata
+            .column_swaps
+            .iter()
+            .map(|s| format!("{}: {} swapped in {}", s.id, s.labels.join(" <-> "), s.tables.join(", ")))
+            .collect(),
+    })
 }
 
 fn table_order(t: &str) -> (u32, u32) {
@@ -314,7 +329,13 @@ pub fn render(r: &Report) -> String {
         s.push_str(&format!("  {} {:<10} row {:<5} printed {:<12} ours {:<12} {}\n", c.table, c.column, c.row, c.printed, c.ours, note));
     }
     for c in r.cells.iter().filter(|c| c.verdict == Verdict::Match && c.erratum.is_some()) {
-        s.push_str(&format!("  {} {} row {}: erratum {} but matches the print (UNEXPECTED)\n", c.table, c.column, c.row, c.erratum.as_deref().unwrap_or("")));
+        s.push_str(&format!(
+            "  {} {} row {}: erratum {} but matches the print (UNEXPECTED)\n",
+            c.table,
+            c.column,
+            c.row,
+            c.erratum.as_deref().unwrap_or("")
+        ));
     }
     s
 }

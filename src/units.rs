@@ -132,7 +132,13 @@ impl fmt::Display for Dim {
             }
         }
         let n = if num.is_empty() { "1".to_string() } else { num.join("*") };
-        let base = if den.is_empty() { n } else if den.len() == 1 { format!("{n}/{}", den[0]) } else { format!("{n}/({})", den.join("*")) };
+        let base = if den.is_empty() {
+            n
+        } else if den.len() == 1 {
+            format!("{n}/{}", den[0])
+        } else {
+            format!("{n}/({})", den.join("*"))
+        };
         match named_for(self) {
             Some(name) => write!(f, "{name} ({base})"),
             None => write!(f, "{base}"),
@@ -219,9 +225,25 @@ static UNITS: &[UnitDef] = &[
 ];
 
 const PREFIXES: &[(&str, f64)] = &[
-    ("Y", 1e24), ("Z", 1e21), ("E", 1e18), ("P", 1e15), ("T", 1e12), ("G", 1e9), ("M", 1e6),
-    ("k", 1e3), ("h", 1e2), ("da", 1e1), ("d", 1e-1), ("c", 1e-2), ("m", 1e-3), ("µ", 1e-6),
-    ("μ", 1e-6), ("u", 1e-6), ("n", 1e-9), ("p", 1e-12), ("f", 1e-15),
+    ("Y", 1e24),
+    ("Z", 1e21),
+    ("E", 1e18),
+    ("P", 1e15),
+    ("T", 1e12),
+    ("G", 1e9),
+    ("M", 1e6),
+    ("k", 1e3),
+    ("h", 1e2),
+    ("da", 1e1),
+    ("d", 1e-1),
+    ("c", 1e-2),
+    ("m", 1e-3),
+    ("µ", 1e-6),
+    ("μ", 1e-6),
+    ("u", 1e-6),
+    ("n", 1e-9),
+    ("p", 1e-12),
+    ("f", 1e-15),
 ];
 
 fn def_unit(d: &UnitDef, prefix: f64) -> Unit {

@@ -289,9 +289,8 @@ fn uav_challenge_study_tells_which_design_meets_the_mission() {
     let m = std::fs::read_to_string(d.path().join("missions.csv")).unwrap();
     let head: Vec<&str> = m.lines().next().unwrap().split(',').collect();
     let ri = head.iter().position(|c| *c == "reserve_pct").unwrap();
-    let reserve = |geo: &str| -> f64 {
-        m.lines().find(|l| l.split(',').nth(1) == Some(geo)).unwrap().split(',').nth(ri).unwrap().parse().unwrap()
-    };
+    let reserve =
+        |geo: &str| -> f64 { m.lines().find(|l| l.split(',').nth(1) == Some(geo)).unwrap().split(',').nth(ri).unwrap().parse().unwrap() };
     assert!(reserve("heli_small") < 0.0, "the small battery runs out");
     assert!(reserve("heli_long") > 10.0, "the long rotor lands with a reserve");
 }

@@ -95,10 +95,7 @@ fn check(path: &Path) -> (World, Vec<Diagnostic>) {
 
 /// What the diagnostics say, in the form of `// expect:` lines.
 fn actual(world: &World, diags: &[Diagnostic]) -> Vec<Expect> {
-    diags
-        .iter()
-        .map(|d| Expect { code: d.code.to_string(), at: d.span.map(|s| world.sources.line_col(s.file, s.start)) })
-        .collect()
+    diags.iter().map(|d| Expect { code: d.code.to_string(), at: d.span.map(|s| world.sources.line_col(s.file, s.start)) }).collect()
 }
 
 /// The rendered text with machine-specific paths replaced by `[REPO]`.

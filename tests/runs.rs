@@ -34,7 +34,8 @@ fn expectations(text: &str) -> Vec<Expect> {
 #[test]
 fn run_fixtures_meet_their_expectations() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/runs");
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "rdaa")).collect();
+    let mut files: Vec<_> =
+        std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "rdaa")).collect();
     files.sort();
     assert!(files.len() >= 4);
     let mut failures = Vec::new();

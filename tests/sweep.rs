@@ -75,7 +75,8 @@ fn points_csv_contract() {
     let ranking = String::from_utf8(read(d.path().join("ranking.csv"))).unwrap();
     let ranked: Vec<Vec<&str>> = ranking.lines().skip(1).map(|l| l.split(',').collect()).collect();
     assert_eq!(ranked.len(), 5);
-    let mut feasible: Vec<(f64, usize)> = rows.iter().filter(|r| r[8] == "1").map(|r| (r[7].parse().unwrap(), r[0].parse().unwrap())).collect();
+    let mut feasible: Vec<(f64, usize)> =
+        rows.iter().filter(|r| r[8] == "1").map(|r| (r[7].parse().unwrap(), r[0].parse().unwrap())).collect();
     feasible.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     for (k, r) in ranked.iter().enumerate() {
         assert_eq!(r[0], (k + 1).to_string());
@@ -208,7 +209,12 @@ fn lanes_compute_the_scalar_bits() {
         let batch = ev.eval_batch(first, 8);
         for r in &batch {
             let s = ev.eval(r.index);
-            assert_eq!(r.values.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), s.values.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), "point {}", r.index);
+            assert_eq!(
+                r.values.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                s.values.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                "point {}",
+                r.index
+            );
             assert_eq!(r.cost.to_bits(), s.cost.to_bits());
         }
     }

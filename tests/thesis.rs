@@ -18,7 +18,8 @@ fn run_study(file: &str, dir: &Path) -> rdaa::study::Study {
     let results = rdaa::exec::run_study(&study);
     let legs = rdaa::output::legs_table(&study, &results);
     let missions = rdaa::output::missions_table(&study, &results);
-    rdaa::output::write_atomically(dir, &[("legs.csv", rdaa::output::to_csv(&legs)), ("missions.csv", rdaa::output::to_csv(&missions))]).unwrap();
+    rdaa::output::write_atomically(dir, &[("legs.csv", rdaa::output::to_csv(&legs)), ("missions.csv", rdaa::output::to_csv(&missions))])
+        .unwrap();
     study
 }
 

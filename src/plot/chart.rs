@@ -51,24 +51,13 @@ pub struct Series {
 impl Series {
     /// A solid, 1.5 px, palette-coloured series without markers.
     pub fn new(label: impl Into<String>, points: Vec<(f64, f64)>) -> Series {
-        Series {
-            label: label.into(),
-            points,
-            ..Series::default()
-        }
+        Series { label: label.into(), points, ..Series::default() }
     }
 }
 
 impl Default for Series {
     fn default() -> Series {
-        Series {
-            label: String::new(),
-            points: Vec::new(),
-            style: Style::Solid,
-            color: None,
-            width: 1.5,
-            markers: false,
-        }
+        Series { label: String::new(), points: Vec::new(), style: Style::Solid, color: None, width: 1.5, markers: false }
     }
 }
 
@@ -140,30 +129,16 @@ fn auto_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// Stroke attributes for a series (colour already escaped).
 fn stroke_attrs(color: &str, width: f64, style: Style) -> String {
-    let w = if width.is_finite() && width > 0.0 {
-        width
-    } else {
-        1.5
-    };
-    let mut a = format!(
-        "fill=\"none\" stroke=\"{color}\" stroke-width=\"{}\" stroke-linejoin=\"round\"",
-        num_fine(w)
-    );
+    let w = if width.is_finite() && width > 0.0 { width } else { 1.5 };
+    let mut a = format!("fill=\"none\" stroke=\"{color}\" stroke-width=\"{}\" stroke-linejoin=\"round\"", num_fine(w));
     match style {
         Style::Solid => a.push_str(" stroke-linecap=\"round\""),
         Style::Dashed => {
-            a.push_str(&format!(
-                " stroke-dasharray=\"{} {}\"",
-                num_fine(3.5 * w + 3.0),
-                num_fine(2.0 * w + 2.0)
-            ));
+            a.push_str(&format!(" stroke-dasharray=\"{} {}\"", num_fine(3.5 * w + 3.0), num_fine(2.0 * w + 2.0)));
         }
         Style::Dotted => {
             // Round caps on near-zero dashes give round dots.
-            a.push_str(&format!(
-                " stroke-linecap=\"round\" stroke-dasharray=\"0.1 {}\"",
-                num_fine(1.8 * w + 1.5)
-            ));
+            a.push_str(&format!(" stroke-linecap=\"round\" stroke-dasharray=\"0.1 {}\"", num_fine(1.8 * w + 1.5)));
         }
     }
     a
@@ -190,11 +165,7 @@ enum Edge {
 
 /// Liang–Barsky: the part of segment p→q inside the box, as parameters (t0, t1) in [0, 1]
 /// with the edges they were cut at.
-fn clip_segment(
-    p: (f64, f64),
-    q: (f64, f64),
-    b: (f64, f64, f64, f64),
-) -> Option<(f64, Edge, f64, Edge)> {
+fn clip_segment(p: (f64, f64), q: (f64, f64), b: (f64, f64, f64, f64)) -> Option<(f64, Edge, f64, Edge)> {
     let (xmin, xmax, ymin, ymax) = b;
     let dx = q.0 - p.0;
     let dy = q.1 - p.1;
@@ -232,13 +203,7 @@ fn clip_segment(
 }
 
 /// The point at parameter `t` on p→q, exactly on `edge` when it was cut there, kept in the box.
-fn point_at(
-    p: (f64, f64),
-    q: (f64, f64),
-    t: f64,
-    edge: Edge,
-    b: (f64, f64, f64, f64),
-) -> (f64, f64) {
+fn point_at(p: (f64, f64), q: (f64, f64), t: f64, edge: Edge, b: (f64, f64, f64, f64)) -> (f64, f64) {
     let lerp = |a: f64, c: f64| a + (c - a) * t;
     let (x, y) = match edge {
         Edge::None => return if t <= 0.0 { p } else { q },
@@ -294,48 +259,19 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
     let mut svg = Svg::new(width, height);
     let (w, h) = (svg.width(), svg.height());
 
-    let (x0, x1) = c
-        .x_range
-        .and_then(sane_range)
-        .unwrap_or_else(|| auto_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0))));
-    let (y0, y1) = c
-        .y_range
-        .and_then(sane_range)
-        .unwrap_or_else(|| auto_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1))));
+    let (x0, x1) = c.x_range.and_then(sane_range).unwrap_or_else(|| auto_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0))));
+    let (y0, y1) = c.y_range.and_then(sane_range).unwrap_or_else(|| auto_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1))));
 
     // Vertical layout first: it does not depend on the tick labels.
-    let top = if c.title.is_empty() {
-        14.0
-    } else {
-        14.0 + TITLE_SIZE + 12.0
-    };
-    let bottom_margin = 6.0
-        + 6.0
-        + TICK_SIZE
-        + if c.x_label.is_empty() {
-            10.0
-        } else {
-            12.0 + LABEL_SIZE + 10.0
-        };
+    let top = if c.title.is_empty() { 14.0 } else { 14.0 + TITLE_SIZE + 12.0 };
+    let bottom_margin = 6.0 + 6.0 + TICK_SIZE + if c.x_label.is_empty() { 10.0 } else { 12.0 + LABEL_SIZE + 10.0 };
     let plot_h = (h - top - bottom_margin).max(20.0).round();
     let bottom = top + plot_h;
 
     let (y_step, y_ticks) = nice_ticks(y0, y1, ((plot_h / 50.0).round() as usize).clamp(2, 10));
     let y_labels = tick_labels(&y_ticks, y_step);
-    let y_label_w = y_labels
-        .iter()
-        .map(|s| text_width(s, TICK_SIZE))
-        .fold(0.0, f64::max);
-    let left = (10.0
-        + if c.y_label.is_empty() {
-            0.0
-        } else {
-            LABEL_SIZE + 10.0
-        }
-        + y_label_w
-        + 6.0
-        + 6.0)
-        .round();
+    let y_label_w = y_labels.iter().map(|s| text_width(s, TICK_SIZE)).fold(0.0, f64::max);
+    let left = (10.0 + if c.y_label.is_empty() { 0.0 } else { LABEL_SIZE + 10.0 } + y_label_w + 6.0 + 6.0).round();
 
     // The last x tick label is centred on the right edge: leave room for half of it.
     let right_guess = 24.0;
@@ -345,20 +281,14 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
     let (x_ticks, x_labels) = loop {
         let (step, ticks) = nice_ticks(x0, x1, target);
         let labels = tick_labels(&ticks, step);
-        let widest = labels
-            .iter()
-            .map(|l| text_width(l, TICK_SIZE))
-            .fold(0.0, f64::max);
+        let widest = labels.iter().map(|l| text_width(l, TICK_SIZE)).fold(0.0, f64::max);
         let spacing = step / (x1 - x0) * plot_w_guess;
         if widest + 12.0 <= spacing || target <= 2 {
             break (ticks, labels);
         }
         target -= 1;
     };
-    let last_half = x_labels
-        .last()
-        .map(|s| text_width(s, TICK_SIZE) / 2.0)
-        .unwrap_or(0.0);
+    let last_half = x_labels.last().map(|s| text_width(s, TICK_SIZE) / 2.0).unwrap_or(0.0);
     let right = right_guess.max(last_half + 8.0);
     let plot_w = (w - left - right).max(20.0).round();
     let plot_right = left + plot_w;
@@ -409,13 +339,7 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
     }
 
     // Frame, ticks and tick labels.
-    svg.rect(
-        left,
-        top,
-        plot_w,
-        plot_h,
-        &format!("fill=\"none\" stroke=\"{AXIS}\" stroke-width=\"1\""),
-    );
+    svg.rect(left, top, plot_w, plot_h, &format!("fill=\"none\" stroke=\"{AXIS}\" stroke-width=\"1\""));
     svg.open_group(&format!("stroke=\"{AXIS}\" stroke-width=\"1\""));
     for &t in &x_ticks {
         svg.line(px(t), bottom, px(t), bottom + 5.0, "");
@@ -426,20 +350,10 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
     svg.close_group();
     svg.open_group(&format!("font-size=\"{TICK_SIZE}\" fill=\"{INK}\""));
     for (t, l) in x_ticks.iter().zip(&x_labels) {
-        svg.text(
-            px(*t),
-            bottom + 6.0 + 4.0 + TICK_SIZE * 0.8,
-            l,
-            "text-anchor=\"middle\"",
-        );
+        svg.text(px(*t), bottom + 6.0 + 4.0 + TICK_SIZE * 0.8, l, "text-anchor=\"middle\"");
     }
     for (t, l) in y_ticks.iter().zip(&y_labels) {
-        svg.text(
-            left - 8.0,
-            py(*t) + TICK_SIZE * 0.36,
-            l,
-            "text-anchor=\"end\"",
-        );
+        svg.text(left - 8.0, py(*t) + TICK_SIZE * 0.36, l, "text-anchor=\"end\"");
     }
     svg.close_group();
 
@@ -472,13 +386,8 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
     }
 
     // Annotations: above their point, kept inside the plot area, with a white halo.
-    let visible: Vec<&Annotation> = c
-        .annotations
-        .iter()
-        .filter(|a| {
-            a.x.is_finite() && a.y.is_finite() && a.x >= x0 && a.x <= x1 && a.y >= y0 && a.y <= y1
-        })
-        .collect();
+    let visible: Vec<&Annotation> =
+        c.annotations.iter().filter(|a| a.x.is_finite() && a.y.is_finite() && a.x >= x0 && a.x <= x1 && a.y >= y0 && a.y <= y1).collect();
     if !visible.is_empty() {
         svg.open_group(&format!(
             "font-size=\"{TICK_SIZE}\" fill=\"{INK}\" stroke=\"#ffffff\" stroke-width=\"3\" \
@@ -492,31 +401,14 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
             let tw = text_width(&a.text, TICK_SIZE);
             let lo = left + tw / 2.0 + 3.0;
             let hi = plot_right - tw / 2.0 - 3.0;
-            let x = if lo <= hi {
-                px(a.x).clamp(lo, hi)
-            } else {
-                left + plot_w / 2.0
-            };
+            let x = if lo <= hi { px(a.x).clamp(lo, hi) } else { left + plot_w / 2.0 };
             let ymin = top + TICK_SIZE + 3.0;
             let ymax = bottom - 4.0;
             let above = py(a.y) - 6.0;
             let below = py(a.y) + 6.0 + TICK_SIZE * 0.8;
-            let candidates = (0..4)
-                .map(|m| above - m as f64 * row)
-                .chain((0..3).map(|m| below + m as f64 * row));
-            let boxed = |y: f64| {
-                (
-                    x - tw / 2.0 - 2.0,
-                    y - TICK_SIZE * 0.8 - 1.0,
-                    x + tw / 2.0 + 2.0,
-                    y + TICK_SIZE * 0.25 + 1.0,
-                )
-            };
-            let free = |b: (f64, f64, f64, f64)| {
-                placed
-                    .iter()
-                    .all(|p| b.2 <= p.0 || b.0 >= p.2 || b.3 <= p.1 || b.1 >= p.3)
-            };
+            let candidates = (0..4).map(|m| above - m as f64 * row).chain((0..3).map(|m| below + m as f64 * row));
+            let boxed = |y: f64| (x - tw / 2.0 - 2.0, y - TICK_SIZE * 0.8 - 1.0, x + tw / 2.0 + 2.0, y + TICK_SIZE * 0.25 + 1.0);
+            let free = |b: (f64, f64, f64, f64)| placed.iter().all(|p| b.2 <= p.0 || b.0 >= p.2 || b.3 <= p.1 || b.1 >= p.3);
             let y = candidates
                 .filter(|&y| y >= ymin && y <= ymax)
                 .find(|&y| free(boxed(y)))
@@ -529,20 +421,12 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
 
     // Legend.
     if c.legend != Legend::None {
-        let entries: Vec<(usize, &Series)> = c
-            .series
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| !s.label.is_empty())
-            .collect();
+        let entries: Vec<(usize, &Series)> = c.series.iter().enumerate().filter(|(_, s)| !s.label.is_empty()).collect();
         if !entries.is_empty() {
             let pad = 8.0;
             let sample = 30.0;
             let row = LEGEND_SIZE * 1.55;
-            let text_w = entries
-                .iter()
-                .map(|(_, s)| text_width(&s.label, LEGEND_SIZE))
-                .fold(0.0, f64::max);
+            let text_w = entries.iter().map(|(_, s)| text_width(&s.label, LEGEND_SIZE)).fold(0.0, f64::max);
             let bw = pad + sample + 7.0 + text_w + pad;
             let bh = pad * 2.0 + row * entries.len() as f64 - (row - LEGEND_SIZE) + 2.0;
             let inset = 10.0;
@@ -554,38 +438,16 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
                 Legend::TopLeft | Legend::TopRight => top + inset,
                 _ => bottom - inset - bh,
             };
-            svg.rect(
-                bx,
-                by,
-                bw,
-                bh,
-                "fill=\"#ffffff\" fill-opacity=\"0.9\" stroke=\"#a0a0a0\" stroke-width=\"0.8\"",
-            );
+            svg.rect(bx, by, bw, bh, "fill=\"#ffffff\" fill-opacity=\"0.9\" stroke=\"#a0a0a0\" stroke-width=\"0.8\"");
             for (k, (i, s)) in entries.iter().enumerate() {
                 let color = series_color(s, *i);
                 let cy = by + pad + 1.0 + LEGEND_SIZE / 2.0 + row * k as f64;
                 let sx = bx + pad;
-                svg.line(
-                    sx,
-                    cy,
-                    sx + sample,
-                    cy,
-                    &stroke_attrs(&color, s.width, s.style),
-                );
+                svg.line(sx, cy, sx + sample, cy, &stroke_attrs(&color, s.width, s.style));
                 if s.markers {
-                    svg.circle(
-                        sx + sample / 2.0,
-                        cy,
-                        marker_radius(s.width),
-                        &format!("fill=\"{color}\""),
-                    );
+                    svg.circle(sx + sample / 2.0, cy, marker_radius(s.width), &format!("fill=\"{color}\""));
                 }
-                svg.text(
-                    sx + sample + 7.0,
-                    cy + LEGEND_SIZE * 0.36,
-                    &s.label,
-                    &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""),
-                );
+                svg.text(sx + sample + 7.0, cy + LEGEND_SIZE * 0.36, &s.label, &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""));
             }
         }
     }
@@ -601,11 +463,7 @@ fn series_color(s: &Series, i: usize) -> String {
 }
 
 fn marker_radius(width: f64) -> f64 {
-    let w = if width.is_finite() && width > 0.0 {
-        width
-    } else {
-        1.5
-    };
+    let w = if width.is_finite() && width > 0.0 { width } else { 1.5 };
     (w * 1.4).max(2.5)
 }
 
@@ -636,20 +494,9 @@ mod tests {
     #[test]
     fn non_finite_points_break_the_line() {
         let b = (0.0, 10.0, 0.0, 10.0);
-        let pts = [
-            (1.0, 1.0),
-            (2.0, 2.0),
-            (f64::NAN, 3.0),
-            (4.0, 4.0),
-            (5.0, f64::INFINITY),
-            (6.0, 6.0),
-            (7.0, 7.0),
-        ];
+        let pts = [(1.0, 1.0), (2.0, 2.0), (f64::NAN, 3.0), (4.0, 4.0), (5.0, f64::INFINITY), (6.0, 6.0), (7.0, 7.0)];
         let runs = clipped_runs(&pts, b);
-        assert_eq!(
-            runs,
-            vec![vec![(1.0, 1.0), (2.0, 2.0)], vec![(6.0, 6.0), (7.0, 7.0)]]
-        );
+        assert_eq!(runs, vec![vec![(1.0, 1.0), (2.0, 2.0)], vec![(6.0, 6.0), (7.0, 7.0)]]);
     }
 
     #[test]

@@ -72,34 +72,20 @@ mod tests {
                 },
             ],
             legend: Legend::BottomLeft,
-            annotations: vec![Annotation {
-                x: 5.0,
-                y: 0.0,
-                text: "mid <leg>".into(),
-            }],
+            annotations: vec![Annotation { x: 5.0, y: 0.0, text: "mid <leg>".into() }],
         }
     }
 
     fn sample_parallel(lines: usize) -> ParallelCoordinates {
         let mut state = 12345u64;
         let mut rnd = move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         let axes = (0..5i32)
             .map(|j| Axis {
                 label: format!("column {j} & more"),
-                values: (0..lines)
-                    .map(|_| {
-                        if j == 3 {
-                            7.0
-                        } else {
-                            rnd() * 10f64.powi(j - 2)
-                        }
-                    })
-                    .collect(),
+                values: (0..lines).map(|_| if j == 3 { 7.0 } else { rnd() * 10f64.powi(j - 2) }).collect(),
             })
             .collect();
         ParallelCoordinates {
@@ -131,13 +117,7 @@ mod tests {
         assert!(svg.contains(">7</text>"));
         assert!(svg.contains("column 0 &amp; more"));
         // Coordinates carry at most one decimal.
-        let pts = svg
-            .split("points=\"")
-            .nth(1)
-            .unwrap()
-            .split('"')
-            .next()
-            .unwrap();
+        let pts = svg.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
         for n in pts.split([' ', ',']) {
             assert!(n.split('.').nth(1).map_or(true, |d| d.len() == 1), "{n}");
         }
@@ -149,65 +129,34 @@ mod tests {
         p.axes.truncate(2);
         p.highlight = vec![1, 5, 7, 7, 999_999]; // duplicates and out-of-range are ignored
         let svg = parallel_coordinates_svg(&p, 600, 400);
-        assert!(
-            svg.contains("(every 3rd of 45,000 shown)"),
-            "legend notes the subsample"
-        );
+        assert!(svg.contains("(every 3rd of 45,000 shown)"), "legend notes the subsample");
         let polylines = svg.matches("<polyline").count();
         assert_eq!(polylines, 15_000 + 3);
     }
 
     #[test]
     fn ticks_are_nice() {
-        for (lo, hi) in [
-            (0.0, 1.0),
-            (300.0, 450.0),
-            (0.0, 0.01),
-            (-3.7, 12.2),
-            (1e-5, 7.3e-4),
-            (0.0, 1.4e6),
-            (99.0, 101.0),
-        ] {
+        for (lo, hi) in [(0.0, 1.0), (300.0, 450.0), (0.0, 0.01), (-3.7, 12.2), (1e-5, 7.3e-4), (0.0, 1.4e6), (99.0, 101.0)] {
             let (step, ticks) = nice_ticks(lo, hi, 6);
             let mantissa = step / 10f64.powf(step.log10().floor());
-            assert!(
-                [1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-9),
-                "step {step} for {lo}..{hi}"
-            );
-            assert!(
-                ticks.len() >= 2 && ticks.len() <= 13,
-                "{lo}..{hi}: {ticks:?}"
-            );
-            assert!(ticks
-                .iter()
-                .all(|&t| t >= lo - step * 1e-6 && t <= hi + step * 1e-6));
+            assert!([1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-9), "step {step} for {lo}..{hi}");
+            assert!(ticks.len() >= 2 && ticks.len() <= 13, "{lo}..{hi}: {ticks:?}");
+            assert!(ticks.iter().all(|&t| t >= lo - step * 1e-6 && t <= hi + step * 1e-6));
             for t in &ticks {
                 let k = t / step;
-                assert!(
-                    (k - k.round()).abs() < 1e-6,
-                    "tick {t} not a multiple of {step}"
-                );
+                assert!((k - k.round()).abs() < 1e-6, "tick {t} not a multiple of {step}");
             }
         }
         let (step, ticks) = nice_ticks(300.0, 450.0, 6);
         assert_eq!(step, 50.0);
         assert_eq!(ticks, vec![300.0, 350.0, 400.0, 450.0]);
         let (step, ticks) = nice_ticks(0.0, 100.0, 5);
-        assert_eq!(
-            tick_labels(&ticks, step),
-            ["0", "20", "40", "60", "80", "100"]
-        );
+        assert_eq!(tick_labels(&ticks, step), ["0", "20", "40", "60", "80", "100"]);
         let (step, ticks) = nice_ticks(0.0, 0.01, 5);
-        assert_eq!(
-            tick_labels(&ticks, step),
-            ["0", "0.002", "0.004", "0.006", "0.008", "0.01"]
-        );
+        assert_eq!(tick_labels(&ticks, step), ["0", "0.002", "0.004", "0.006", "0.008", "0.01"]);
         let (step, ticks) = nice_ticks(0.0, 0.0012, 6);
         assert_eq!(step, 2e-4);
-        assert_eq!(
-            tick_labels(&ticks, step),
-            ["0", "2e-4", "4e-4", "6e-4", "8e-4", "1e-3", "1.2e-3"]
-        );
+        assert_eq!(tick_labels(&ticks, step), ["0", "2e-4", "4e-4", "6e-4", "8e-4", "1e-3", "1.2e-3"]);
         let (step, ticks) = nice_ticks(-1.0, 1.0, 4);
         assert_eq!(tick_labels(&ticks, step), ["-1", "-0.5", "0", "0.5", "1"]);
         assert_eq!(tick_labels(&[0.0, 1e6, 2e6], 1e6), ["0", "1e6", "2e6"]);
@@ -227,17 +176,7 @@ mod tests {
     #[test]
     fn nan_and_inf_are_skipped() {
         let chart = LineChart {
-            series: vec![Series::new(
-                "gappy",
-                vec![
-                    (0.0, 1.0),
-                    (1.0, f64::NAN),
-                    (2.0, 3.0),
-                    (3.0, 4.0),
-                    (f64::INFINITY, 5.0),
-                    (5.0, 6.0),
-                ],
-            )],
+            series: vec![Series::new("gappy", vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 4.0), (f64::INFINITY, 5.0), (5.0, 6.0)])],
             ..LineChart::default()
         };
         let svg = line_chart_svg(&chart, 400, 300);
@@ -246,16 +185,10 @@ mod tests {
         // Only the (2,3)-(3,4) pair forms a line; the range comes from the finite points only.
         assert_eq!(svg.matches("<polyline").count(), 1);
         // Nothing but NaN: a valid, empty chart.
-        let empty = LineChart {
-            series: vec![Series::new("nan", vec![(f64::NAN, f64::NAN)])],
-            ..LineChart::default()
-        };
+        let empty = LineChart { series: vec![Series::new("nan", vec![(f64::NAN, f64::NAN)])], ..LineChart::default() };
         raster::parse(&line_chart_svg(&empty, 400, 300)).unwrap();
         // A non-finite explicit range falls back to the data.
-        let bad = LineChart {
-            x_range: Some((f64::NAN, 1.0)),
-            ..chart
-        };
+        let bad = LineChart { x_range: Some((f64::NAN, 1.0)), ..chart };
         raster::parse(&line_chart_svg(&bad, 400, 300)).unwrap();
     }
 
@@ -264,35 +197,19 @@ mod tests {
         let chart = LineChart {
             x_range: Some((0.0, 10.0)),
             y_range: Some((0.0, 10.0)),
-            series: vec![Series::new(
-                "steep",
-                (0..=20).map(|i| (i as f64, (i * i) as f64)).collect(),
-            )],
+            series: vec![Series::new("steep", (0..=20).map(|i| (i as f64, (i * i) as f64)).collect())],
             ..LineChart::default()
         };
         let svg = line_chart_svg(&chart, 400, 300);
         // Every polyline vertex is inside the plot frame.
         let frame = svg.split("<rect x=\"").nth(1).unwrap();
-        let nums: Vec<f64> = frame
-            .split('"')
-            .filter_map(|s| s.parse::<f64>().ok())
-            .take(4)
-            .collect::<Vec<_>>();
+        let nums: Vec<f64> = frame.split('"').filter_map(|s| s.parse::<f64>().ok()).take(4).collect::<Vec<_>>();
         let (fx, fy, fw, fh) = (nums[0], nums[1], nums[2], nums[3]);
-        let pts = svg
-            .split("points=\"")
-            .nth(1)
-            .unwrap()
-            .split('"')
-            .next()
-            .unwrap();
+        let pts = svg.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
         for pair in pts.split(' ') {
             let (x, y) = pair.split_once(',').unwrap();
             let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
-            assert!(
-                x >= fx - 0.05 && x <= fx + fw + 0.05 && y >= fy - 0.05 && y <= fy + fh + 0.05,
-                "{pair}"
-            );
+            assert!(x >= fx - 0.05 && x <= fx + fw + 0.05 && y >= fy - 0.05 && y <= fy + fh + 0.05, "{pair}");
         }
     }
 
@@ -313,24 +230,14 @@ mod tests {
     fn text_is_rendered_with_the_bundled_font() {
         // A chart with only a title: if the font were missing the text would be dropped and the
         // image would be blank white.
-        let svg = line_chart_svg(
-            &LineChart {
-                title: "Title".into(),
-                ..LineChart::default()
-            },
-            200,
-            120,
-        );
+        let svg = line_chart_svg(&LineChart { title: "Title".into(), ..LineChart::default() }, 200, 120);
         let tree = raster::parse(&svg).unwrap();
         let mut texts = 0;
         fn count(g: &resvg::usvg::Group, texts: &mut usize) {
             for n in g.children() {
                 match n {
                     resvg::usvg::Node::Text(t) => {
-                        assert!(
-                            !t.flattened().children().is_empty(),
-                            "text was shaped into glyph paths"
-                        );
+                        assert!(!t.flattened().children().is_empty(), "text was shaped into glyph paths");
                         *texts += 1;
                     }
                     resvg::usvg::Node::Group(g) => count(g, texts),
@@ -357,10 +264,7 @@ mod tests {
 
     #[test]
     fn banded_rendering_matches_a_single_render() {
-        for svg in [
-            line_chart_svg(&sample_chart(), 500, 300),
-            parallel_coordinates_svg(&sample_parallel(400), 500, 300),
-        ] {
+        for svg in [line_chart_svg(&sample_chart(), 500, 300), parallel_coordinates_svg(&sample_parallel(400), 500, 300)] {
             let tree = raster::parse(&svg).unwrap();
             let (w, h) = (750u32, 450u32);
             let render = |bands: u32| {
@@ -381,15 +285,8 @@ mod tests {
                     .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap())
                     .collect();
                 let max = diffs.iter().copied().max().unwrap_or(0);
-                eprintln!(
-                    "{bands} bands: {} pixels differ, by at most {max}",
-                    diffs.len()
-                );
-                assert!(
-                    diffs.len() * 50 < (w * h) as usize,
-                    "{bands} bands: {} pixels differ",
-                    diffs.len()
-                );
+                eprintln!("{bands} bands: {} pixels differ, by at most {max}", diffs.len());
+                assert!(diffs.len() * 50 < (w * h) as usize, "{bands} bands: {} pixels differ", diffs.len());
                 assert!(max <= 64, "{bands} bands: a pixel differs by {max}");
                 assert_eq!(render(bands), many, "the same bands give the same bytes");
             }
@@ -419,12 +316,7 @@ mod examples {
         std::fs::write(dir.join(format!("{name}.svg")), svg).unwrap();
         let t = std::time::Instant::now();
         let png = svg_to_png(svg, 2.0).unwrap();
-        eprintln!(
-            "{name}: SVG {} bytes, PNG {} bytes in {:.2?}",
-            svg.len(),
-            png.len(),
-            t.elapsed()
-        );
+        eprintln!("{name}: SVG {} bytes, PNG {} bytes in {:.2?}", svg.len(), png.len(), t.elapsed());
         std::fs::write(dir.join(format!("{name}.png")), png).unwrap();
     }
 
@@ -448,12 +340,7 @@ mod examples {
             y_label: "Power Loading (N/kW)".into(),
             x_range: Some((300.0, 450.0)),
             y_range: Some((0.0, 100.0)),
-            series: vec![Series {
-                label: "ideal rotor, R = 0.3 m".into(),
-                points: pts,
-                width: 2.0,
-                ..Series::default()
-            }],
+            series: vec![Series { label: "ideal rotor, R = 0.3 m".into(), points: pts, width: 2.0, ..Series::default() }],
             legend: Legend::TopRight,
             annotations: vec![],
         };
@@ -462,14 +349,8 @@ mod examples {
         // (2) C_P vs C_T for three models.
         let ct: Vec<f64> = (0..=50).map(|i| i as f64 * 0.0002).collect();
         let ideal: Vec<(f64, f64)> = ct.iter().map(|&c| (c, c.powf(1.5) / 2f64.sqrt())).collect();
-        let with_k: Vec<(f64, f64)> = ct
-            .iter()
-            .map(|&c| (c, 1.15 * c.powf(1.5) / 2f64.sqrt()))
-            .collect();
-        let full: Vec<(f64, f64)> = ct
-            .iter()
-            .map(|&c| (c, 1.15 * c.powf(1.5) / 2f64.sqrt() + 0.1 * 0.01 / 8.0))
-            .collect();
+        let with_k: Vec<(f64, f64)> = ct.iter().map(|&c| (c, 1.15 * c.powf(1.5) / 2f64.sqrt())).collect();
+        let full: Vec<(f64, f64)> = ct.iter().map(|&c| (c, 1.15 * c.powf(1.5) / 2f64.sqrt() + 0.1 * 0.01 / 8.0)).collect();
         let c2 = LineChart {
             title: "Power Coefficient (C_P) vs Thrust Coefficient (C_T)".into(),
             x_label: "Thrust Coefficient, C_T".into(),
@@ -477,13 +358,7 @@ mod examples {
             x_range: Some((0.0, 0.01)),
             y_range: None,
             series: vec![
-                Series {
-                    label: "Ideal (momentum theory)".into(),
-                    points: ideal,
-                    style: Style::Dashed,
-                    width: 1.8,
-                    ..Series::default()
-                },
+                Series { label: "Ideal (momentum theory)".into(), points: ideal, style: Style::Dashed, width: 1.8, ..Series::default() },
                 Series {
                     label: "Induced power factor k = 1.15".into(),
                     points: with_k,
@@ -491,12 +366,7 @@ mod examples {
                     width: 2.2,
                     ..Series::default()
                 },
-                Series {
-                    label: "k = 1.15 + profile (σ = 0.1, C_d0 = 0.01)".into(),
-                    points: full,
-                    width: 1.8,
-                    ..Series::default()
-                },
+                Series { label: "k = 1.15 + profile (σ = 0.1, C_d0 = 0.01)".into(), points: full, width: 1.8, ..Series::default() },
             ],
             legend: Legend::TopLeft,
             annotations: vec![],
@@ -524,11 +394,7 @@ mod examples {
         let annotations = legs
             .iter()
             .filter(|(n, _, _)| *n != "Take-off")
-            .map(|(n, a, b)| Annotation {
-                x: (a.0 + b.0) / 2.0,
-                y: a.1.max(b.1),
-                text: n.to_string(),
-            })
+            .map(|(n, a, b)| Annotation { x: (a.0 + b.0) / 2.0, y: a.1.max(b.1), text: n.to_string() })
             .collect();
         let c3 = LineChart {
             title: "Mission Profile".into(),
@@ -536,13 +402,7 @@ mod examples {
             y_label: "Altitude AGL (m)".into(),
             x_range: None,
             y_range: Some((0.0, 150.0)),
-            series: vec![Series {
-                label: "flight path".into(),
-                points: path,
-                width: 2.0,
-                markers: true,
-                ..Series::default()
-            }],
+            series: vec![Series { label: "flight path".into(), points: path, width: 2.0, markers: true, ..Series::default() }],
             legend: Legend::None,
             annotations,
         };
@@ -593,12 +453,7 @@ mod examples {
             let range = endurance * 60.0 * v / 1000.0 * 0.6;
             let fuel = p / 1000.0 * (1.0 + 0.3 * rnd()) * 0.08 + 0.002 * (mass - 4.0).powi(2);
             let cost = mass * 150.0 + b * 80.0 + batt * 200.0 * (0.8 + 0.4 * rnd());
-            for (j, val) in [
-                r, c, b, tip, sigma, dl, batt, kv, mass, p, v, fm, endurance, range, fuel, cost,
-            ]
-            .into_iter()
-            .enumerate()
-            {
+            for (j, val) in [r, c, b, tip, sigma, dl, batt, kv, mass, p, v, fm, endurance, range, fuel, cost].into_iter().enumerate() {
                 cols[j].push(val);
             }
         }
@@ -608,14 +463,7 @@ mod examples {
         let highlight: Vec<usize> = order[..200].to_vec();
         let pc = ParallelCoordinates {
             title: "Design Space: 16 Parameters and Metrics".into(),
-            axes: names
-                .iter()
-                .zip(cols)
-                .map(|(l, v)| Axis {
-                    label: l.to_string(),
-                    values: v,
-                })
-                .collect(),
+            axes: names.iter().zip(cols).map(|(l, v)| Axis { label: l.to_string(), values: v }).collect(),
             lines: n,
             highlight,
             highlight_label: "200 lowest Full-Sim fuel".into(),
@@ -631,9 +479,7 @@ mod examples {
         let axes: Vec<Axis> = (0..6)
             .map(|j| Axis {
                 label: format!("Parameter {}", j + 1),
-                values: (0..n)
-                    .map(|i| ((i * (j + 3) * 7919) % 10007) as f64 / 10007.0 * (j + 1) as f64)
-                    .collect(),
+                values: (0..n).map(|i| ((i * (j + 3) * 7919) % 10007) as f64 / 10007.0 * (j + 1) as f64).collect(),
             })
             .collect();
         let pc = ParallelCoordinates {
@@ -644,9 +490,6 @@ mod examples {
             highlight_label: "200 picked".into(),
             base_label: "designs".into(),
         };
-        write(
-            "5_parallel_subsampled",
-            &parallel_coordinates_svg(&pc, 900, 450),
-        );
+        write("5_parallel_subsampled", &parallel_coordinates_svg(&pc, 900, 450));
     }
 }

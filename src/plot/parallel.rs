@@ -68,11 +68,7 @@ fn fit_label(label: &str, size: f64, max_w: f64) -> String {
 
 /// The base records drawn (not highlighted; every `k`-th record above [`MAX_BASE_LINES`]).
 fn base_subsample(lines: usize, is_high: &[bool]) -> (usize, Vec<usize>) {
-    let k = if lines > MAX_BASE_LINES {
-        lines.div_ceil(MAX_BASE_LINES)
-    } else {
-        1
-    };
+    let k = if lines > MAX_BASE_LINES { lines.div_ceil(MAX_BASE_LINES) } else { 1 };
     let base = (0..lines).step_by(k).filter(|&i| !is_high[i]).collect();
     (k, base)
 }
@@ -101,23 +97,13 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
     let mut base_text = p.base_label.clone();
     if k > 1 {
         let note = format!("every {} of {} shown", ordinal(k), group_thousands(lines));
-        base_text = if base_text.is_empty() {
-            note
-        } else {
-            format!("{base_text} ({note})")
-        };
+        base_text = if base_text.is_empty() { note } else { format!("{base_text} ({note})") };
     }
-    let legend: Vec<(&str, String)> = [
-        (BASE_COLOR, base_text),
-        (HIGHLIGHT_COLOR, p.highlight_label.clone()),
-    ]
-    .into_iter()
-    .filter(|(_, t)| !t.is_empty())
-    .collect();
+    let legend: Vec<(&str, String)> =
+        [(BASE_COLOR, base_text), (HIGHLIGHT_COLOR, p.highlight_label.clone())].into_iter().filter(|(_, t)| !t.is_empty()).collect();
 
     // Per-axis normalisation and labels.
-    let ranges: Vec<Option<(f64, f64)>> =
-        p.axes.iter().map(|a| min_max(&a.values, lines)).collect();
+    let ranges: Vec<Option<(f64, f64)>> = p.axes.iter().map(|a| min_max(&a.values, lines)).collect();
     let norm = |j: usize, v: f64| -> Option<f64> {
         if !v.is_finite() {
             return None;
@@ -127,29 +113,14 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
     };
 
     // Layout. Top: title, legend row, the max labels. Bottom: min labels, rotated axis labels.
-    let title_h = if p.title.is_empty() {
-        0.0
-    } else {
-        TITLE_SIZE + 10.0
-    };
-    let legend_h = if legend.is_empty() {
-        0.0
-    } else {
-        LEGEND_SIZE + 12.0
-    };
+    let title_h = if p.title.is_empty() { 0.0 } else { TITLE_SIZE + 10.0 };
+    let legend_h = if legend.is_empty() { 0.0 } else { LEGEND_SIZE + 12.0 };
     let top = (14.0 + title_h + legend_h + VALUE_SIZE + 10.0).round();
     let min_label_h = 6.0 + VALUE_SIZE + 8.0;
     let diag = std::f64::consts::FRAC_1_SQRT_2;
     let max_label_w_allowed = ((h * 0.42 - min_label_h - 12.0) / diag).max(30.0);
-    let labels: Vec<String> = p
-        .axes
-        .iter()
-        .map(|a| fit_label(&a.label, AXIS_LABEL_SIZE, max_label_w_allowed))
-        .collect();
-    let label_ws: Vec<f64> = labels
-        .iter()
-        .map(|l| text_width(l, AXIS_LABEL_SIZE))
-        .collect();
+    let labels: Vec<String> = p.axes.iter().map(|a| fit_label(&a.label, AXIS_LABEL_SIZE, max_label_w_allowed)).collect();
+    let label_ws: Vec<f64> = labels.iter().map(|l| text_width(l, AXIS_LABEL_SIZE)).collect();
     let longest = label_ws.iter().cloned().fold(0.0, f64::max);
     let bottom_margin = (min_label_h + (longest + AXIS_LABEL_SIZE) * diag + 10.0).round();
     let plot_h = (h - top - bottom_margin).max(40.0).round();
@@ -157,37 +128,21 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
 
     let (y_step, y_ticks) = nice_ticks(0.0, 1.0, 5);
     let y_labels = tick_labels(&y_ticks, y_step);
-    let ytick_w = y_labels
-        .iter()
-        .map(|s| text_width(s, TICK_SIZE))
-        .fold(0.0, f64::max);
+    let ytick_w = y_labels.iter().map(|s| text_width(s, TICK_SIZE)).fold(0.0, f64::max);
     let y_area = 10.0 + LABEL_SIZE + 10.0 + ytick_w + 6.0 + 6.0;
     // The first axis's label runs down-left from its foot: the left margin must hold it.
     let first_label = label_ws.first().copied().unwrap_or(0.0) * diag + 8.0;
     let left = y_area.max(first_label).round();
     let value_half = |j: usize| -> f64 {
         match ranges[j] {
-            Some((lo, hi)) => {
-                text_width(&compact(lo), VALUE_SIZE).max(text_width(&compact(hi), VALUE_SIZE)) / 2.0
-            }
+            Some((lo, hi)) => text_width(&compact(lo), VALUE_SIZE).max(text_width(&compact(hi), VALUE_SIZE)) / 2.0,
             None => 0.0,
         }
     };
-    let right = if n_axes > 0 {
-        (value_half(n_axes - 1) + 10.0).max(20.0)
-    } else {
-        20.0
-    };
+    let right = if n_axes > 0 { (value_half(n_axes - 1) + 10.0).max(20.0) } else { 20.0 };
     let plot_w = (w - left - right).max(40.0).round();
-    let ax_x: Vec<f64> = (0..n_axes)
-        .map(|j| {
-            if n_axes == 1 {
-                left + plot_w / 2.0
-            } else {
-                left + plot_w * j as f64 / (n_axes - 1) as f64
-            }
-        })
-        .collect();
+    let ax_x: Vec<f64> =
+        (0..n_axes).map(|j| if n_axes == 1 { left + plot_w / 2.0 } else { left + plot_w * j as f64 / (n_axes - 1) as f64 }).collect();
     let py = |t: f64| bottom - t * plot_h;
 
     // Grid.
@@ -272,9 +227,7 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
         svg.line(left - 5.0, py(t), left, py(t), "");
     }
     svg.close_group();
-    svg.open_group(&format!(
-        "font-size=\"{TICK_SIZE}\" fill=\"{INK}\" text-anchor=\"end\""
-    ));
+    svg.open_group(&format!("font-size=\"{TICK_SIZE}\" fill=\"{INK}\" text-anchor=\"end\""));
     for (t, l) in y_ticks.iter().zip(&y_labels) {
         svg.text(left - 8.0, py(*t) + TICK_SIZE * 0.36, l, "");
     }
@@ -293,9 +246,7 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
         svg.line(x, top, x, bottom, "");
     }
     svg.close_group();
-    svg.open_group(&format!(
-        "font-size=\"{VALUE_SIZE}\" fill=\"{INK}\" text-anchor=\"middle\""
-    ));
+    svg.open_group(&format!("font-size=\"{VALUE_SIZE}\" fill=\"{INK}\" text-anchor=\"middle\""));
     for (j, &x) in ax_x.iter().enumerate() {
         let (lo, hi) = match ranges[j] {
             Some((lo, hi)) => (compact(lo), compact(hi)),
@@ -305,9 +256,7 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
         svg.text(x, bottom + 6.0 + VALUE_SIZE * 0.8, &lo, "");
     }
     svg.close_group();
-    svg.open_group(&format!(
-        "font-size=\"{AXIS_LABEL_SIZE}\" fill=\"{INK}\" text-anchor=\"end\""
-    ));
+    svg.open_group(&format!("font-size=\"{AXIS_LABEL_SIZE}\" fill=\"{INK}\" text-anchor=\"end\""));
     for (j, &x) in ax_x.iter().enumerate() {
         let y = bottom + min_label_h + AXIS_LABEL_SIZE * 0.5;
         // Nudge right by a little so the text's top-right corner sits under the axis.
@@ -319,48 +268,27 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
     let cx = left + plot_w / 2.0;
     let mut y = 14.0;
     if !p.title.is_empty() {
-        svg.text(
-            cx,
-            y + TITLE_SIZE * 0.8,
-            &p.title,
-            &format!("text-anchor=\"middle\" font-size=\"{TITLE_SIZE}\" fill=\"{INK}\""),
-        );
+        svg.text(cx, y + TITLE_SIZE * 0.8, &p.title, &format!("text-anchor=\"middle\" font-size=\"{TITLE_SIZE}\" fill=\"{INK}\""));
         y += TITLE_SIZE + 10.0;
     }
     if !legend.is_empty() {
         let sample = 28.0;
         let gap = 7.0;
         let sep = 28.0;
-        let item_w: Vec<f64> = legend
-            .iter()
-            .map(|(_, t)| sample + gap + text_width(t, LEGEND_SIZE))
-            .collect();
+        let item_w: Vec<f64> = legend.iter().map(|(_, t)| sample + gap + text_width(t, LEGEND_SIZE)).collect();
         let total: f64 = item_w.iter().sum::<f64>() + sep * (legend.len() - 1) as f64;
         let mut x = (cx - total / 2.0).max(8.0);
         let cy = y + LEGEND_SIZE * 0.5 + 2.0;
         for (i, (color, text)) in legend.iter().enumerate() {
-            let (sw, op) = if *color == BASE_COLOR {
-                (2.0, base_alpha.max(0.5))
-            } else {
-                (2.5, high_alpha)
-            };
+            let (sw, op) = if *color == BASE_COLOR { (2.0, base_alpha.max(0.5)) } else { (2.5, high_alpha) };
             svg.line(
                 x,
                 cy,
                 x + sample,
                 cy,
-                &format!(
-                    "stroke=\"{color}\" stroke-width=\"{}\" stroke-opacity=\"{}\"",
-                    num_fine(sw),
-                    num_fine(op)
-                ),
+                &format!("stroke=\"{color}\" stroke-width=\"{}\" stroke-opacity=\"{}\"", num_fine(sw), num_fine(op)),
             );
-            svg.text(
-                x + sample + gap,
-                cy + LEGEND_SIZE * 0.36,
-                text,
-                &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""),
-            );
+            svg.text(x + sample + gap, cy + LEGEND_SIZE * 0.36, text, &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""));
             x += item_w[i] + sep;
         }
     }

@@ -27,16 +27,9 @@ fn fontdb() -> Arc<usvg::fontdb::Database> {
 
 /// usvg options that resolve text against the bundled font only and never touch the disk.
 fn options() -> usvg::Options<'static> {
-    let mut opt = usvg::Options {
-        font_family: super::svg::FONT_FAMILY.to_string(),
-        fontdb: fontdb(),
-        ..usvg::Options::default()
-    };
+    let mut opt = usvg::Options { font_family: super::svg::FONT_FAMILY.to_string(), fontdb: fontdb(), ..usvg::Options::default() };
     // No <image> in our charts; refuse external/data images so parsing never reads files.
-    opt.image_href_resolver = usvg::ImageHrefResolver {
-        resolve_data: Box::new(|_, _, _| None),
-        resolve_string: Box::new(|_, _| None),
-    };
+    opt.image_href_resolver = usvg::ImageHrefResolver { resolve_data: Box::new(|_, _, _| None), resolve_string: Box::new(|_, _| None) };
     opt
 }
 
@@ -59,13 +52,10 @@ pub fn svg_to_png(svg: &str, scale: f32) -> Result<Vec<u8>, String> {
         return Err(format!("image size {w}x{h} px is out of range"));
     }
     let (w, h) = (w as u32, h as u32);
-    let mut pixmap = tiny_skia::Pixmap::new(w, h)
-        .ok_or_else(|| format!("cannot allocate a {w}x{h} px image"))?;
+    let mut pixmap = tiny_skia::Pixmap::new(w, h).ok_or_else(|| format!("cannot allocate a {w}x{h} px image"))?;
     pixmap.fill(tiny_skia::Color::WHITE);
     render_bands(&tree, scale, w, h, bands_for(w, h), pixmap.data_mut())?;
-    pixmap
-        .encode_png()
-        .map_err(|e| format!("PNG encoding failed: {e}"))
+    pixmap.encode_png().map_err(|e| format!("PNG encoding failed: {e}"))
 }
 
 /// How many horizontal bands to render in parallel: a fixed function of the image size (never
@@ -82,27 +72,17 @@ fn bands_for(w: u32, h: u32) -> u32 {
 /// rendered in parallel. Each band renders the whole tree shifted up by a whole number of
 /// pixels into its own rows; shifts by whole pixels are exact in f32, so the result equals a
 /// single full render.
-pub(crate) fn render_bands(
-    tree: &usvg::Tree,
-    scale: f32,
-    w: u32,
-    h: u32,
-    bands: u32,
-    data: &mut [u8],
-) -> Result<(), String> {
+pub(crate) fn render_bands(tree: &usvg::Tree, scale: f32, w: u32, h: u32, bands: u32, data: &mut [u8]) -> Result<(), String> {
     use rayon::prelude::*;
     let bands = bands.clamp(1, h.max(1));
     let rows_per = h.div_ceil(bands) as usize;
     let stride = w as usize * 4;
-    data.par_chunks_mut(rows_per * stride)
-        .enumerate()
-        .try_for_each(|(i, chunk)| {
-            let rows = (chunk.len() / stride) as u32;
-            let mut band = tiny_skia::PixmapMut::from_bytes(chunk, w, rows)
-                .ok_or_else(|| "cannot make an image band".to_string())?;
-            let offset = (i * rows_per) as f32;
-            let ts = tiny_skia::Transform::from_row(scale, 0.0, 0.0, scale, 0.0, -offset);
-            resvg::render(tree, ts, &mut band);
-            Ok(())
-        })
+    data.par_chunks_mut(rows_per * stride).enumerate().try_for_each(|(i, chunk)| {
+        let rows = (chunk.len() / stride) as u32;
+        let mut band = tiny_skia::PixmapMut::from_bytes(chunk, w, rows).ok_or_else(|| "cannot make an image band".to_string())?;
+        let offset = (i * rows_per) as f32;
+        let ts = tiny_skia::Transform::from_row(scale, 0.0, 0.0, scale, 0.0, -offset);
+        resvg::render(tree, ts, &mut band);
+        Ok(())
+    })
 }

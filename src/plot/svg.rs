@@ -73,10 +73,7 @@ impl Svg {
              viewBox=\"0 0 {width} {height}\" font-family=\"{FONT_FAMILY}\">"
         );
         // An opaque background so the PNG does not depend on the viewer's canvas colour.
-        let _ = writeln!(
-            out,
-            "<rect width=\"{width}\" height=\"{height}\" fill=\"#ffffff\"/>"
-        );
+        let _ = writeln!(out, "<rect width=\"{width}\" height=\"{height}\" fill=\"#ffffff\"/>");
         Svg { out, width, height }
     }
 
@@ -227,12 +224,7 @@ pub fn text_width(text: &str, size: f64) -> f64 {
             let upem = face.units_per_em() as f64;
             let units: f64 = text
                 .chars()
-                .map(|c| {
-                    face.glyph_index(c)
-                        .and_then(|g| face.glyph_hor_advance(g))
-                        .map(|a| a as f64)
-                        .unwrap_or(upem * 0.6)
-                })
+                .map(|c| face.glyph_index(c).and_then(|g| face.glyph_hor_advance(g)).map(|a| a as f64).unwrap_or(upem * 0.6))
                 .sum();
             units / upem * size
         }

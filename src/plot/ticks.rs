@@ -105,11 +105,7 @@ pub fn compact(v: f64) -> String {
         return "NaN".to_string();
     }
     if v.is_infinite() {
-        return if v > 0.0 {
-            "inf".to_string()
-        } else {
-            "-inf".to_string()
-        };
+        return if v > 0.0 { "inf".to_string() } else { "-inf".to_string() };
     }
     if v == 0.0 {
         return "0".to_string();

@@ -179,7 +179,11 @@ fn is_plain_number(e: &Expr) -> bool {
 fn count(b: &mut Builder, e: &Expr, what: &str) -> Option<u64> {
     let (v, ty) = const_num(b, e, &Scope::default())?;
     if !fits(&ty, &Dim::NONE) || v < 0.0 || v.fract() != 0.0 || v > 9.0e15 {
-        b.error(Diagnostic::error("E0614", format!("{what} must be a whole, dimensionless number")).at(e.span).label(format!("this is {v} ({})", show_ty(&ty))));
+        b.error(
+            Diagnostic::error("E0614", format!("{what} must be a whole, dimensionless number"))
+                .at(e.span)
+                .label(format!("this is {v} ({})", show_ty(&ty))),
+        );
         return None;
     }
     Some(v as u64)
@@ -203,32 +207,42 @@ fn const_num(b: &mut Builder, e: &Expr, scope: &Scope) -> Option<(f64, Ty)> {
 /// Checks and plans the sweep named `which` (or the only one).
 pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagnostic>) {
     let mut diags = Vec::new();
-    let sw = match (which, world.sweeps.len()) {
-        (_, 0) => {
-            diags.push(Diagnostic::error("E0602", "the file defines no sweep").hint("a sweep file has `sweep name { run <pipeline> on <geometry> over <missions>  vary <param> = linspace(...) ... }`"));
-            return (None, diags);
-        }
-        (None, 1) => &world.sweeps[0].item,
-        (None, _) => {
-            let names: Vec<&str> = world.sweeps.iter().map(|s| s.item.name.name.as_str()).collect();
-            diags.push(Diagnostic::error("E0603", "the file defines several sweeps; choose one with --sweep").hint(format!("sweeps: {}", names.join(", "))));
-            return (None, diags);
-        }
-        (Some(n), _) => match world.sweeps.iter().find(|s| s.item.name.name == n) {
-            Some(s) => &s.item,
-            None => {
-                diags.push(Diagnostic::error("E0604", format!("no sweep named `{n}`")));
+    let sw =
+        match (which, world.sweeps.len()) {
+            (_, 0) => {
+                diags.push(Diagnostic::error("E0602", "the file defines no sweep").hint(
+                    "a sweep file has `sweep name { run <pipeline> on <geometry> over <missions>  vary <param> = linspace(...) ... }`",
+                ));
                 return (None, diags);
             }
-        },
-    };
+            (None, 1) => &world.sweeps[0].item,
+            (None, _) => {
+                let names: Vec<&str> = world.sweeps.iter().map(|s| s.item.name.name.as_str()).collect();
+                diags.push(
+                    Diagnostic::error("E0603", "the file defines several sweeps; choose one with --sweep")
+                        .hint(format!("sweeps: {}", names.join(", "))),
+                );
+                return (None, diags);
+            }
+            (Some(n), _) => match world.sweeps.iter().find(|s| s.item.name.name == n) {
+                Some(s) => &s.item,
+                None => {
+                    diags.push(Diagnostic::error("E0604", format!("no sweep named `{n}`")));
+                    return (None, diags);
+                }
+            },
+        };
     // Everything else in the world is checked as for a study (models, missions, geometries).
     let (_, more) = study::check(world, None);
     diags.extend(more.into_iter().filter(|d| !matches!(d.code, "E0470" | "E0471")));
     let mut b = Builder::default();
     let need = |x: &Option<ast::Ident>, what: &str, diags: &mut Vec<Diagnostic>| -> Option<ast::Ident> {
         if x.is_none() {
-            diags.push(Diagnostic::error("E0605", format!("sweep `{}` names no {what}", sw.name.name)).at(sw.name.span).hint("add `run <pipeline> on <geometry> over <mission>, ...`"));
+            diags.push(
+                Diagnostic::error("E0605", format!("sweep `{}` names no {what}", sw.name.name))
+                    .at(sw.name.span)
+                    .hint("add `run <pipeline> on <geometry> over <mission>, ...`"),
+            );
         }
         x.clone()
     };
@@ -245,7 +259,11 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
             }
         }),
         None => {
-            b.error(Diagnostic::error("E0472", format!("sweep `{}` has no integrator", sw.name.name)).at(sw.name.span).hint("add `integrator euler step 1 s`"));
+            b.error(
+                Diagnostic::error("E0472", format!("sweep `{}` has no integrator", sw.name.name))
+                    .at(sw.name.span)
+                    .hint("add `integrator euler step 1 s`"),
+            );
             None
         }
     };
@@ -263,7 +281,9 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
                     missions.push(x);
                 }
             }
-            None => diags.push(Diagnostic::error("E0476", format!("unknown mission `{}`", m.name)).at(m.span).hint("import the mission file")),
+            None => {
+                diags.push(Diagnostic::error("E0476", format!("unknown mission `{}`", m.name)).at(m.span).hint("import the mission file"))
+            }
         }
     }
     if sw.missions.is_empty() {
@@ -285,14 +305,19 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
             match model_parameter_dim(world, &pipe.item, stage, input) {
                 Ok(d) => d,
                 Err(msg) => {
-                    diags.push(Diagnostic::error("E0619", msg).at(v.name.span).hint("`vary STAGE.INPUT` needs a stage of the pipeline whose model input has a default and is not bound"));
+                    diags.push(
+                        Diagnostic::error("E0619", msg)
+                            .at(v.name.span)
+                            .hint("`vary STAGE.INPUT` needs a stage of the pipeline whose model input has a default and is not bound"),
+                    );
                     continue;
                 }
             }
         } else {
             let Some(def) = defaults.get(&v.name.name) else {
                 let names: Vec<String> = geo.params.iter().map(|p| p.name.name.clone()).collect();
-                let mut d = Diagnostic::error("E0607", format!("geometry `{}` has no parameter `{}` to vary", geo.name, v.name.name)).at(v.name.span);
+                let mut d = Diagnostic::error("E0607", format!("geometry `{}` has no parameter `{}` to vary", geo.name, v.name.name))
+                    .at(v.name.span);
                 if let Some(c) = crate::compile::closest(&v.name.name, names.iter()) {
                     d = d.hint(format!("did you mean `{c}`?"));
                 }
@@ -365,12 +390,23 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
                     }
                     let n = n as u64;
                     for k in 0..n {
-                        levels.push(if n == 1 { a } else if k == n - 1 { z } else { a + (z - a) * k as f64 / (n - 1) as f64 });
+                        levels.push(if n == 1 {
+                            a
+                        } else if k == n - 1 {
+                            z
+                        } else {
+                            a + (z - a) * k as f64 / (n - 1) as f64
+                        });
                     }
                 } else {
-                    let Some(st) = const_num(&mut b, &args[2], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[2], true)) else { continue };
+                    let Some(st) = const_num(&mut b, &args[2], &Scope::default()).and_then(|x| check_dim(&mut b, x, &args[2], true)) else {
+                        continue;
+                    };
                     if st <= 0.0 || z < a || (z - a) / st > 1e9 {
-                        b.error(Diagnostic::error("E0612", "range(a, b, step) needs a <= b and a positive step giving at most 10^9 levels").at(e.span));
+                        b.error(
+                            Diagnostic::error("E0612", "range(a, b, step) needs a <= b and a positive step giving at most 10^9 levels")
+                                .at(e.span),
+                        );
                         continue;
                     }
                     let n = ((z - a) / st * (1.0 + 1e-12)).floor() as u64;
@@ -478,7 +514,11 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
     let cost = match &sw.cost {
         Some((e, u)) => column(&mut post, "cost", e, u),
         None => {
-            post.error(Diagnostic::error("E0616", format!("sweep `{}` has no cost", sw.name.name)).at(sw.name.span).hint("add e.g. `cost full_sim.fuel_kg [kg]`"));
+            post.error(
+                Diagnostic::error("E0616", format!("sweep `{}` has no cost", sw.name.name))
+                    .at(sw.name.span)
+                    .hint("add e.g. `cost full_sim.fuel_kg [kg]`"),
+            );
             None
         }
     };
@@ -486,7 +526,12 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
     for (n, e) in &sw.constraints {
         if let Some(v) = post.expr(e, &scope) {
             if v.ty != Ty::Bool {
-                post.error(Diagnostic::error("E0617", format!("constraint `{}` must be a condition", n.name)).at(e.span).label(format!("this is {}", show_ty(&v.ty))).hint("write a comparison, e.g. `tip_mach <= 0.78`"));
+                post.error(
+                    Diagnostic::error("E0617", format!("constraint `{}` must be a condition", n.name))
+                        .at(e.span)
+                        .label(format!("this is {}", show_ty(&v.ty)))
+                        .hint("write a comparison, e.g. `tip_mach <= 0.78`"),
+                );
                 continue;
             }
             let s = post.slot(v);
@@ -733,4 +778,3 @@ pub fn line(p: &SweepPlan, r: &PointRow, out: &mut String) {
     out.push_str(&names.join(";"));
     out.push('\n');
 }
-

@@ -88,7 +88,11 @@ fn read_manifest(dir: &Path) -> Result<Manifest, String> {
 /// Finds where a previous run stopped: truncates a torn last line and returns the number
 /// of complete rows (checked to be the contiguous indices `start..start+rows`).
 fn resume_point(path: &Path, head: &str, start: u64) -> Result<u64, String> {
-    let mut f = std::fs::OpenOptions::new().read(true).write(true).open(path).map_err(|e| format!("cannot open {}: {}", path.display(), crate::loader::io_reason(&e)))?;
+    let mut f = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(path)
+        .map_err(|e| format!("cannot open {}: {}", path.display(), crate::loader::io_reason(&e)))?;
     let mut first = String::new();
     BufReader::new(&mut f).read_line(&mut first).map_err(|e| e.to_string())?;
     if first != head {
@@ -119,9 +123,18 @@ fn resume_point(path: &Path, head: &str, start: u64) -> Result<u64, String> {
         if i == 0 {
             continue;
         }
-        let idx: u64 = l.split(',').next().and_then(|x| x.parse().ok()).ok_or_else(|| format!("{}: row {} has no point index", path.display(), i + 1))?;
+        let idx: u64 = l
+            .split(',')
+            .next()
+            .and_then(|x| x.parse().ok())
+            .ok_or_else(|| format!("{}: row {} has no point index", path.display(), i + 1))?;
         if idx != start + rows {
-            return Err(format!("{}: row {} is point {idx}, expected {}; the file is not a clean prefix", path.display(), i + 1, start + rows));
+            return Err(format!(
+                "{}: row {} is point {idx}, expected {}; the file is not a clean prefix",
+                path.display(),
+                i + 1,
+                start + rows
+            ));
         }
         rows += 1;
     }
@@ -170,7 +183,8 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
     let mut file = if done > 0 || (opts.resume && points_path.exists()) {
         std::fs::OpenOptions::new().append(true).open(&points_path).map_err(|e| e.to_string())?
     } else {
-        let mut f = std::fs::File::create(&points_path).map_err(|e| format!("cannot write {}: {}", points_path.display(), crate::loader::io_reason(&e)))?;
+        let mut f = std::fs::File::create(&points_path)
+            .map_err(|e| format!("cannot write {}: {}", points_path.display(), crate::loader::io_reason(&e)))?;
         f.write_all(head.as_bytes()).map_err(|e| e.to_string())?;
         f
     };
@@ -210,7 +224,8 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
             })
             .collect();
         for t in &texts {
-            file.write_all(t.as_bytes()).map_err(|e| format!("cannot write {}: {}", points_path.display(), crate::loader::io_reason(&e)))?;
+            file.write_all(t.as_bytes())
+                .map_err(|e| format!("cannot write {}: {}", points_path.display(), crate::loader::io_reason(&e)))?;
         }
         if last_sync.elapsed().as_secs() >= 10 {
             let _ = file.sync_data();
@@ -329,7 +344,8 @@ pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>) -> Result<(u64
         let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(|e| e.to_string())?);
         let mut rows = 0u64;
         for (i, (_, d)) in ms.iter().enumerate() {
-            let f = std::fs::File::open(d.join("points.csv")).map_err(|e| format!("cannot read {}: {}", d.join("points.csv").display(), crate::loader::io_reason(&e)))?;
+            let f = std::fs::File::open(d.join("points.csv"))
+                .map_err(|e| format!("cannot read {}: {}", d.join("points.csv").display(), crate::loader::io_reason(&e)))?;
             for (j, l) in BufReader::new(f).lines().enumerate() {
                 let l = l.map_err(|e| e.to_string())?;
                 if j == 0 && i > 0 {

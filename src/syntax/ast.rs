@@ -255,15 +255,26 @@ pub enum UnOp {
 #[derive(Clone, Debug)]
 pub enum ExprKind {
     /// A number literal with its optional unit, as written (converted by the checker).
-    Number { value: f64, text_span: Span, unit: Option<UnitExpr> },
+    Number {
+        value: f64,
+        text_span: Span,
+        unit: Option<UnitExpr>,
+    },
     Bool(bool),
     Path(Vec<Ident>),
-    Call { callee: Vec<Ident>, args: Vec<Expr> },
+    Call {
+        callee: Vec<Ident>,
+        args: Vec<Expr>,
+    },
     Unary(UnOp, Box<Expr>),
     Binary(BinOp, Box<Expr>, Box<Expr>),
     If(Box<Expr>, Box<Expr>, Box<Expr>),
     /// `expr as UNIT because "reason"`: a deliberate, documented dimension departure.
-    Departure { expr: Box<Expr>, unit: UnitExpr, reason: Str },
+    Departure {
+        expr: Box<Expr>,
+        unit: UnitExpr,
+        reason: Str,
+    },
 }
 
 /// Joins a dotted path for messages.

@@ -26,14 +26,9 @@ pub fn parse_file(file: FileId, text: &str) -> Result<File, Vec<Diagnostic>> {
         return Err(vec![d]);
     }
     let owned = text.to_string();
-    let handle = std::thread::Builder::new()
-        .name("rdaa-parse".into())
-        .stack_size(256 << 20)
-        .spawn(move || parse_inner(file, &owned));
+    let handle = std::thread::Builder::new().name("rdaa-parse".into()).stack_size(256 << 20).spawn(move || parse_inner(file, &owned));
     match handle {
-        Ok(h) => h.join().unwrap_or_else(|_| {
-            Err(vec![Diagnostic::error("E0001", "internal error: the parser stopped unexpectedly")])
-        }),
+        Ok(h) => h.join().unwrap_or_else(|_| Err(vec![Diagnostic::error("E0001", "internal error: the parser stopped unexpectedly")])),
         Err(_) => parse_inner(file, text),
     }
 }
@@ -170,8 +165,9 @@ fn rule_name(r: &Rule) -> Option<&'static str> {
     use Rule::*;
     Some(match r {
         EOI => "end of file",
-        item | use_item | import_item | model_item | geometry_item | mission_item | atmosphere_item
-        | pipeline_item | study_item => "an item (`use`, `import`, `model`, `geometry`, `mission`, `atmosphere`, `pipeline` or `study`)",
+        item | use_item | import_item | model_item | geometry_item | mission_item | atmosphere_item | pipeline_item | study_item => {
+            "an item (`use`, `import`, `model`, `geometry`, `mission`, `atmosphere`, `pipeline` or `study`)"
+        }
         use_kw => "`use`",
         import_kw => "`import`",
         model_kw => "`model`",
@@ -212,20 +208,16 @@ fn rule_name(r: &Rule) -> Option<&'static str> {
         over_kw => "`over`",
         with_kw => "`with`",
         geometry_ref => "a geometry name",
-        expr | if_expr | binary | unary | power | postfix | call | callee | path | bool_lit | quantity | number => {
-            "an expression"
-        }
+        expr | if_expr | binary | unary | power | postfix | call | callee | path | bool_lit | quantity | number => "an expression",
         departure | as_kw => "`as <unit> because \"reason\"`",
         because_kw => "`because \"reason\"`",
         if_kw => "`if`",
         then_kw => "`then`",
         else_kw => "`else`",
-        or_op | and_op | le_op | ge_op | eq_op | ne_op | lt_op | gt_op | add_op | sub_op | mul_op | div_op => {
-            "an operator"
-        }
+        or_op | and_op | le_op | ge_op | eq_op | ne_op | lt_op | gt_op | add_op | sub_op | mul_op | div_op => "an operator",
         neg_op | not_op => "an expression",
-        literal_unit | simple_unit_chain | bracket_unit | unit_expr | unit_div | unit_product | unit_power
-        | unit_atom | unit_expr_ws | unit_one | unit_symbol => "a unit",
+        literal_unit | simple_unit_chain | bracket_unit | unit_expr | unit_div | unit_product | unit_power | unit_atom | unit_expr_ws
+        | unit_one | unit_symbol => "a unit",
         exponent => "an integer or fraction exponent",
         string | string_body => "a string in double quotes",
         dotted_id => "a dotted module id (`hover.momentum`)",
@@ -242,11 +234,7 @@ fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diagnost
         InputLocation::Span((s, e)) => (s, e),
     };
     // Point at the offending character (or the end of input).
-    let end = if end > start {
-        end
-    } else {
-        text[start..].chars().next().map(|c| start + c.len_utf8()).unwrap_or(start)
-    };
+    let end = if end > start { end } else { text[start..].chars().next().map(|c| start + c.len_utf8()).unwrap_or(start) };
     let found = match text[start..].chars().next() {
         None => "end of file".to_string(),
         Some(c) if c.is_whitespace() => "whitespace".to_string(),
@@ -376,9 +364,7 @@ impl Lower {
                 let name = self.ident(it.next()?);
                 let src = it.next()?;
                 let source = match src.as_rule() {
-                    Rule::table_source => {
-                        AtmosphereSource::Table(self.string(src.into_inner().find(|x| x.as_rule() == Rule::string)?))
-                    }
+                    Rule::table_source => AtmosphereSource::Table(self.string(src.into_inner().find(|x| x.as_rule() == Rule::string)?)),
                     _ => AtmosphereSource::Isa1976,
                 };
                 Item::Atmosphere(Atmosphere { name, source, span })
@@ -463,7 +449,11 @@ impl Lower {
                             let latin = ri.next().map(|k| k.as_rule() == Rule::latin_kw).unwrap_or(false);
                             let mut exprs = ri.filter(|x| x.as_rule() == Rule::expr).map(|e| self.expr(e));
                             let (n, seed) = (exprs.next()?, exprs.next()?);
-                            if latin { Sample::Latin { n, seed } } else { Sample::Random { n, seed } }
+                            if latin {
+                                Sample::Latin { n, seed }
+                            } else {
+                                Sample::Random { n, seed }
+                            }
                         }
                         _ => Sample::Grid,
                     };
@@ -679,8 +669,7 @@ impl Lower {
                             Some(r) => UnitExpr { kind: UnitKind::Pow(Box::new(base), r), span },
                             None => {
                                 self.errors.push(
-                                    Diagnostic::error("E0101", format!("unit exponent `{}` is out of range", e.as_str()))
-                                        .at(self.span(&e)),
+                                    Diagnostic::error("E0101", format!("unit exponent `{}` is out of range", e.as_str())).at(self.span(&e)),
                                 );
                                 base
                             }
@@ -929,11 +918,48 @@ fn is_kw(r: Rule) -> bool {
     use Rule::*;
     matches!(
         r,
-        use_kw | import_kw | model_kw | in_kw | out_kw | let_kw | geometry_kw | extends_kw | mission_kw
-            | start_kw | to_kw | for_kw | length_kw | atmosphere_kw | table_kw | pipeline_kw | state_kw
-            | stage_kw | rate_kw | output_kw | study_kw | integrator_kw | euler_kw | step_kw | run_kw
-            | on_kw | over_kw | with_kw | as_kw | because_kw | if_kw | then_kw | else_kw | hover_kw
-            | sweep_kw | vary_kw | sample_kw | grid_kw | seed_kw | record_kw | cost_kw
-            | constraint_kw | rank_kw
+        use_kw
+            | import_kw
+            | model_kw
+            | in_kw
+            | out_kw
+            | let_kw
+            | geometry_kw
+            | extends_kw
+            | mission_kw
+            | start_kw
+            | to_kw
+            | for_kw
+            | length_kw
+            | atmosphere_kw
+            | table_kw
+            | pipeline_kw
+            | state_kw
+            | stage_kw
+            | rate_kw
+            | output_kw
+            | study_kw
+            | integrator_kw
+            | euler_kw
+            | step_kw
+            | run_kw
+            | on_kw
+            | over_kw
+            | with_kw
+            | as_kw
+            | because_kw
+            | if_kw
+            | then_kw
+            | else_kw
+            | hover_kw
+            | sweep_kw
+            | vary_kw
+            | sample_kw
+            | grid_kw
+            | seed_kw
+            | record_kw
+            | cost_kw
+            | constraint_kw
+            | rank_kw
     )
 }
