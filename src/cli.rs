@@ -138,6 +138,37 @@ pub enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Search a sweep's design space for the feasible design of least cost (pattern search).
+    #[command(
+        after_help = "The sweep's `vary` lines are the design variables and their bounds (linspace and range are\ncontinuous, lists are discrete), its `cost` is minimised and its constraints must hold.\nA Latin hypercube of --starts designs is evaluated, then a pattern search runs from each of\nthe --searches best feasible ones. The result does not depend on --threads.\n\nExamples:\n  rdaa optimize studies/uav_challenge_sweep.rdaa --out opt/\n  rdaa optimize studies/thesis_sweep.rdaa --out opt/ --starts 200 --searches 5"
+    )]
+    Optimize {
+        file: PathBuf,
+        /// Folder for optimum.csv, trace.csv and optimize.json.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Latin hypercube designs evaluated first.
+        #[arg(long, value_name = "N", default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..))]
+        starts: u64,
+        /// Pattern searches, from the best distinct feasible starting designs.
+        #[arg(long, value_name = "K", default_value_t = 3)]
+        searches: usize,
+        /// Evaluation budget, starting designs included.
+        #[arg(long, value_name = "N", default_value_t = 5000, value_parser = clap::value_parser!(u64).range(1..))]
+        max_evals: u64,
+        /// Smallest poll step, as a fraction of each continuous variable's range.
+        #[arg(long, value_name = "X", default_value_t = 1e-6, value_parser = parse_tol)]
+        tol: f64,
+        /// Seed of the starting sample (default: the sweep's seed, else 1).
+        #[arg(long, value_name = "N")]
+        seed: Option<u64>,
+        /// Which sweep, when the file defines several.
+        #[arg(long = "sweep", value_name = "NAME")]
+        which: Option<String>,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Join the folders of a sharded sweep into the single-machine result.
     #[command(after_help = "Example:\n  rdaa merge --out sweep/ part1/ part2/ part3/ part4/")]
     Merge {
@@ -247,6 +278,10 @@ fn dispatch(cli: &Cli) -> u8 {
             cmd_sweep(&cli.global, file, out, *limit, *shard, *resume, *force, which.as_deref(), *quiet)
         }
         Command::Merge { out, shards, rank } => cmd_merge(out, shards, *rank),
+        Command::Optimize { file, out, starts, searches, max_evals, tol, seed, which, quiet } => {
+            let opts = OptimizeArgs { starts: *starts, searches: *searches, max_evals: *max_evals, tol: *tol, seed: *seed };
+            cmd_optimize(&cli.global, file, out, &opts, which.as_deref(), *quiet)
+        }
         Command::Plot { what } => cmd_plot(&cli.global, what),
     }
 }
@@ -528,6 +563,69 @@ fn parse_shard(s: &str) -> Result<(u64, u64), String> {
     Ok((k, n))
 }
 
+/// Loads a study file and plans its sweep `which`, printing the diagnostics; the error is
+/// the exit code.
+fn load_sweep(g: &Global, file: &Path, which: Option<&str>) -> Result<crate::sweep::SweepPlan, u8> {
+    let search = SearchPath::new(&g.models, Some(file));
+    let (world, mut diags) = loader::load(file, &search);
+    if world.root_file.is_none() {
+        print_diags(&world, &diags);
+        return Err(EXIT_IO);
+    }
+    if diags.iter().any(|d| d.severity == diag::Severity::Error) {
+        print_diags(&world, &diags);
+        return Err(EXIT_STUDY);
+    }
+    let (plan, more) = crate::sweep::plan(&world, which);
+    diags.extend(more);
+    print_diags(&world, &diags);
+    plan.ok_or(EXIT_STUDY)
+}
+
+fn parse_tol(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t > 0.0 && t < 1.0 => Ok(t),
+        _ => Err(format!("`{s}`: the tolerance must be a number between 0 and 1, e.g. 1e-6")),
+    }
+}
+
+struct OptimizeArgs {
+    starts: u64,
+    searches: usize,
+    max_evals: u64,
+    tol: f64,
+    seed: Option<u64>,
+}
+
+fn cmd_optimize(g: &Global, file: &Path, out: &Path, a: &OptimizeArgs, which: Option<&str>, quiet: bool) -> u8 {
+    let plan = match load_sweep(g, file, which) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    let seed = a.seed.unwrap_or(match plan.sampling {
+        crate::sweep::Sampling::Random { seed, .. } | crate::sweep::Sampling::Latin { seed, .. } => seed,
+        crate::sweep::Sampling::Grid => 1,
+    });
+    let opts = crate::sweep::optimize::Options { starts: a.starts, searches: a.searches, max_evals: a.max_evals, tol: a.tol, seed };
+    let t = std::time::Instant::now();
+    let outcome = crate::sweep::optimize::optimize(&plan, &opts);
+    let seconds = t.elapsed().as_secs_f64();
+    match crate::sweep::optimize::write(&plan, &opts, &outcome, out) {
+        Ok(paths) => {
+            if !quiet {
+                emit(&crate::sweep::optimize::report(&plan, &outcome));
+                let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+                eprintln!("{} evaluations in {seconds:.2} s; wrote {}", outcome.trace.len(), names.join(", "));
+            }
+            EXIT_OK
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            EXIT_IO
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn cmd_sweep(
     g: &Global,
@@ -540,20 +638,10 @@ fn cmd_sweep(
     which: Option<&str>,
     quiet: bool,
 ) -> u8 {
-    let search = SearchPath::new(&g.models, Some(file));
-    let (world, mut diags) = loader::load(file, &search);
-    if world.root_file.is_none() {
-        print_diags(&world, &diags);
-        return EXIT_IO;
-    }
-    if diags.iter().any(|d| d.severity == diag::Severity::Error) {
-        print_diags(&world, &diags);
-        return EXIT_STUDY;
-    }
-    let (plan, more) = crate::sweep::plan(&world, which);
-    diags.extend(more);
-    print_diags(&world, &diags);
-    let Some(plan) = plan else { return EXIT_STUDY };
+    let plan = match load_sweep(g, file, which) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
     let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = interrupted.clone();
     let _ = ctrlc::set_handler(move || {

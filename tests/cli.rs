@@ -170,9 +170,10 @@ fn exit_codes() {
     assert_eq!(rdaa(&["run", "studies/thesis.rdaa", "--threads", "0"]).status.code(), Some(2));
     let o = rdaa(&["--help"]);
     assert_eq!(o.status.code(), Some(0));
-    for sub in ["check", "run", "graph", "models", "compare"] {
+    for sub in ["check", "run", "graph", "models", "units", "compare", "sweep", "merge", "optimize", "plot", "disasm"] {
         let o = rdaa(&[sub, "--help"]);
-        assert!(text(&o).contains("Examples:"), "`rdaa {sub} --help` shows examples");
+        assert_eq!(o.status.code(), Some(0), "`rdaa {sub} --help`");
+        assert!(text(&o).contains("Example"), "`rdaa {sub} --help` shows examples");
     }
 }
 

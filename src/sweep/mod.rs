@@ -18,6 +18,7 @@ use crate::syntax::ast::{self, Expr, ExprKind, Levels, Sample};
 use crate::units::Dim;
 use crate::vm::{Code, Lane, LANES};
 
+pub mod optimize;
 pub mod run;
 pub use run::{merge, rank_file, run, RunOptions, RunSummary};
 
@@ -664,10 +665,19 @@ impl<'a> Evaluator<'a> {
     /// Evaluates points `first .. first + count` (count <= LANES) together, one lane each.
     /// Each row is bit-identical to [`Evaluator::eval`] of the same index.
     pub fn eval_batch(&mut self, first: u64, count: usize) -> Vec<PointRow> {
-        let p = self.plan;
         let n = count.clamp(1, LANES);
+        let points: Vec<(u64, Vec<f64>)> = (0..n as u64).map(|l| (first + l, self.plan.point(first + l))).collect();
+        self.eval_lanes(&points)
+    }
+
+    /// Evaluates up to `LANES` points given by their varied values (SI), one lane each; the
+    /// rows carry the given indices. Each row is bit-identical to [`Evaluator::eval_values`].
+    pub fn eval_lanes(&mut self, points: &[(u64, Vec<f64>)]) -> Vec<PointRow> {
+        let p = self.plan;
+        assert!(!points.is_empty() && points.len() <= LANES, "1 to {LANES} points per lane batch");
+        let n = points.len();
         // Spare lanes repeat the last point, so they compute ordinary numbers.
-        let values: Vec<Vec<f64>> = (0..LANES).map(|l| p.point(first + l.min(n - 1) as u64)).collect();
+        let values: Vec<&[f64]> = (0..LANES).map(|l| points[l.min(n - 1)].1.as_slice()).collect();
         let mut mission_out: Vec<Vec<Lane>> = Vec::with_capacity(p.missions.len());
         for m in &p.missions {
             self.lanes.clear();
@@ -682,7 +692,7 @@ impl<'a> Evaluator<'a> {
         (0..n)
             .map(|l| {
                 let outs: Vec<Vec<f64>> = mission_out.iter().map(|mo| mo.iter().map(|lane| lane[l]).collect()).collect();
-                self.post_row(first + l as u64, &values[l], &outs)
+                self.post_row(points[l].0, values[l], &outs)
             })
             .collect()
     }
@@ -718,18 +728,23 @@ impl<'a> Evaluator<'a> {
 
     /// Evaluates one point, one mission after another (the reference for `eval_batch`).
     pub fn eval(&mut self, index: u64) -> PointRow {
+        let values = self.plan.point(index);
+        self.eval_values(index, &values)
+    }
+
+    /// Evaluates the design with the given varied values (SI), labelled `index`.
+    pub fn eval_values(&mut self, index: u64, values: &[f64]) -> PointRow {
         let p = self.plan;
-        let values = p.point(index);
         let mut outs = Vec::with_capacity(p.missions.len());
         for m in &p.missions {
             self.slots.clear();
             self.slots.extend_from_slice(&p.program.init);
-            for ((_, s), v) in p.program.design_inputs.iter().zip(&values) {
+            for ((_, s), v) in p.program.design_inputs.iter().zip(values) {
                 self.slots[*s as usize] = *v;
             }
             outs.push(crate::exec::run_design(&p.program, m, p.step, &mut self.slots).mission);
         }
-        self.post_row(index, &values, &outs)
+        self.post_row(index, values, &outs)
     }
 }
 
@@ -767,6 +782,11 @@ pub fn units(p: &SweepPlan) -> Vec<String> {
 pub fn line(p: &SweepPlan, r: &PointRow, out: &mut String) {
     use std::fmt::Write as _;
     let _ = write!(out, "{}", r.index);
+    fields(p, r, out);
+}
+
+/// The fields of a point's line after its index, each after a comma, and the newline.
+pub fn fields(p: &SweepPlan, r: &PointRow, out: &mut String) {
     for v in &r.values {
         out.push(',');
         out.push_str(&crate::output::fmt_f64(*v));
