@@ -107,6 +107,9 @@ pub struct Scope {
     /// Names (and dotted heads) whose definition failed with an error already reported:
     /// their uses fail silently instead of piling follow-on errors onto the real one.
     pub poisoned: std::collections::HashSet<String>,
+    /// Names computed later in the same list (a geometry's later parameters), so that
+    /// using one too early says where it is instead of only "unknown".
+    pub below: HashMap<String, Span>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
@@ -395,7 +398,13 @@ impl Builder {
             }
             let mut d = Diagnostic::error("E0310", format!("unknown name `{}`", first.name)).at(span).label("not defined here");
             let cands: Vec<&String> = scope.locals.keys().collect();
-            if let Some(s) = closest(&first.name, cands.into_iter()) {
+            if let Some(&later) = scope.below.get(&first.name) {
+                d = d.note(later, "defined here, but computed later").hint(
+                    "parameters are computed in order and can use only those above them; in a geometry that `extends` \
+                     another, an override keeps the place of the parameter it replaces and new parameters come after \
+                     the inherited ones",
+                );
+            } else if let Some(s) = closest(&first.name, cands.into_iter()) {
                 d = d.hint(format!("did you mean `{s}`?"));
             } else if units::lookup_unit(&first.name).is_some() {
                 d = d.hint(format!("`{}` is a unit: units follow a number, as in `1 {}`", first.name, first.name));

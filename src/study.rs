@@ -300,7 +300,11 @@ pub fn compile_geometry(b: &mut Builder, g: &GeometryDef, scope: &Scope, design_
     sc.what = "geometry parameter";
     sc.locals.clear();
     let mut out = HashMap::new();
+    for p in g.params.iter().rev() {
+        sc.below.insert(p.name.name.clone(), p.name.span);
+    }
     for p in &g.params {
+        sc.below.remove(&p.name.name);
         let Some(v) = b.expr(&p.value, &sc) else {
             sc.poisoned.insert(p.name.name.clone());
             continue;
