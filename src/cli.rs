@@ -183,7 +183,7 @@ pub enum Command {
     },
     /// Draw figures as SVG and PNG: the thesis's hover analysis, mission profiles, sweep plots.
     #[command(
-        after_help = "Examples:\n  rdaa plot hover --out plots/\n  rdaa plot missions studies/thesis.rdaa --out plots/\n  rdaa plot sweep sweep/ --out plots/ --top 200 --top 2000"
+        after_help = "Examples:\n  rdaa plot hover --out plots/\n  rdaa plot missions studies/thesis.rdaa --out plots/\n  rdaa plot sweep sweep/ --out plots/ --top 200 --top 2000\n  rdaa plot optimize opt/ --out plots/"
     )]
     Plot {
         #[command(subcommand)]
@@ -235,6 +235,13 @@ pub enum PlotWhat {
         /// the axes).
         #[arg(long)]
         feasible: bool,
+    },
+    /// Convergence of an `rdaa optimize` run: starting designs and each search's best cost.
+    Optimize {
+        /// Folder with trace.csv (and optimize.json) from `rdaa optimize`.
+        results: PathBuf,
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
     },
 }
 
@@ -738,6 +745,7 @@ fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
                 if top.is_empty() { vec![0, 200, 2000] } else { std::iter::once(0).chain(top.iter().copied()).collect() };
             crate::figures::sweep_plots(results, out, &tops, *feasible)
         }
+        PlotWhat::Optimize { results, out } => crate::figures::optimize_plot(results, out),
     };
     match res {
         Ok(paths) => {

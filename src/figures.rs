@@ -299,3 +299,77 @@ impl Ord for OrdF {
         self.0.total_cmp(&o.0)
     }
 }
+
+/// The convergence of an `rdaa optimize` run: the cost of every feasible starting design,
+/// and the best cost so far of each pattern search, against the evaluation number.
+pub fn optimize_plot(results: &Path, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let path = results.join("trace.csv");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {}", path.display(), loader::io_reason(&e)))?;
+    let mut lines = text.lines();
+    let cols: Vec<&str> = lines.next().ok_or_else(|| format!("{} is empty", path.display()))?.split(',').collect();
+    let col = |name: &str| cols.iter().position(|c| *c == name).ok_or_else(|| format!("{} has no `{name}` column", path.display()));
+    let (ei, si, ci, fi) = (col("evaluation")?, col("search")?, col("cost")?, col("feasible")?);
+    let manifest: Option<serde_json::Value> =
+        std::fs::read_to_string(results.join("optimize.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+    let unit = manifest
+        .as_ref()
+        .and_then(|m| {
+            let at = m["columns"].as_array()?.iter().position(|c| c == "cost")?;
+            m["units"][at].as_str().map(String::from)
+        })
+        .unwrap_or_default();
+    let name = manifest.as_ref().and_then(|m| m["sweep"].as_str().map(String::from)).unwrap_or_else(|| "optimize".into());
+    let mut starts = Vec::new();
+    // Per search: its points (evaluation, best cost so far), begun at its start design.
+    let mut searches: Vec<Vec<(f64, f64)>> = Vec::new();
+    let start_cost = |m: &serde_json::Value, k: usize| -> Option<f64> {
+        let s = m["searches"][k]["start"].as_u64()?;
+        text.lines().nth(s as usize + 1)?.split(',').nth(ci)?.parse().ok()
+    };
+    for (row, l) in lines.enumerate() {
+        let f: Vec<&str> = l.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok());
+        let (Some(e), Some(search)) = (num(ei), f.get(si).and_then(|x| x.parse::<usize>().ok())) else {
+            return Err(format!("{}: line {} is not an evaluation", path.display(), row + 2));
+        };
+        let cost = if f.get(fi) == Some(&"1") { num(ci).unwrap_or(f64::NAN) } else { f64::INFINITY };
+        if search == 0 {
+            if cost.is_finite() {
+                starts.push((e, cost));
+            }
+            continue;
+        }
+        while searches.len() < search {
+            let k = searches.len();
+            let first = manifest.as_ref().and_then(|m| start_cost(m, k)).map(|c| vec![(e, c)]).unwrap_or_default();
+            searches.push(first);
+        }
+        let s = &mut searches[search - 1];
+        let best = s.last().map_or(f64::INFINITY, |p| p.1);
+        if cost < best {
+            s.push((e, cost));
+        } else if let Some(&(_, b)) = s.last() {
+            s.push((e, b));
+        }
+    }
+    // The y axis spans the searches (their starts at the top), so that their progress is
+    // visible; costlier starting designs fall off the top.
+    let lo = searches.iter().flatten().chain(&starts).map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let hi = searches.iter().filter_map(|s| s.first().map(|p| p.1)).fold(f64::NEG_INFINITY, f64::max);
+    let hi = if hi.is_finite() { hi } else { starts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max) };
+    let y_range = (lo.is_finite() && hi > lo).then(|| (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)));
+    let mut series = vec![Series { style: Style::Points, ..Series::new(format!("starting designs ({} feasible)", starts.len()), starts) }];
+    for (k, s) in searches.into_iter().enumerate() {
+        series.push(Series { width: 2.0, ..Series::new(format!("search {}", k + 1), s) });
+    }
+    let chart = LineChart {
+        title: format!("Optimization of {name}: best cost so far"),
+        x_label: "Evaluation".into(),
+        y_label: if unit.is_empty() || unit == "1" { "Cost".into() } else { format!("Cost ({unit})") },
+        series,
+        legend: Legend::TopRight,
+        y_range,
+        ..LineChart::default()
+    };
+    write_figure(dir, &format!("optimize_{name}"), plot::line_chart_svg(&chart, W, H))
+}

@@ -128,3 +128,22 @@ fn beats_the_uav_challenge_grid() {
     assert!(num(best, "cost") < grid_best, "optimizer {} kg against the grid's {grid_best} kg", best["cost"]);
     assert!(evaluations <= 5000 && evaluations * 5 < 25_920, "{evaluations} evaluations");
 }
+
+#[test]
+fn plot_optimize_draws_the_convergence() {
+    let (d, p) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    optimize(FIXTURE, "constrained", d.path(), &["--searches", "2"]);
+    let o = rdaa(&["plot", "optimize", d.path().to_str().unwrap(), "--out", p.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let svg = std::fs::read_to_string(p.path().join("optimize_constrained.svg")).unwrap();
+    for label in ["Optimization of constrained", "starting designs", "search 1", "search 2", "Cost (m^2)"] {
+        assert!(svg.contains(label), "the figure shows `{label}`");
+    }
+    assert!(!svg.contains("search 3"), "two searches, two curves");
+    assert!(p.path().join("optimize_constrained.png").metadata().unwrap().len() > 1000);
+    // A folder without a trace is an I/O error that names the file.
+    let e = tempfile::tempdir().unwrap();
+    let o = rdaa(&["plot", "optimize", e.path().to_str().unwrap(), "--out", p.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("trace.csv"), "{}", text(&o));
+}

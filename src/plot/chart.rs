@@ -67,6 +67,8 @@ pub enum Style {
     Solid,
     Dashed,
     Dotted,
+    /// No line at all: only the markers (a scatter).
+    Points,
 }
 
 /// Where the legend box goes, inside the plot area.
@@ -140,6 +142,7 @@ fn stroke_attrs(color: &str, width: f64, style: Style) -> String {
             // Round caps on near-zero dashes give round dots.
             a.push_str(&format!(" stroke-linecap=\"round\" stroke-dasharray=\"0.1 {}\"", num_fine(1.8 * w + 1.5)));
         }
+        Style::Points => {}
     }
     a
 }
@@ -317,7 +320,7 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
     for (i, s) in c.series.iter().enumerate() {
         let color = series_color(s, i);
         let attrs = stroke_attrs(&color, s.width, s.style);
-        let runs = clipped_runs(&s.points, bounds);
+        let runs = if s.style == Style::Points { Vec::new() } else { clipped_runs(&s.points, bounds) };
         if !runs.is_empty() {
             svg.open_group(&attrs);
             for run in runs {
@@ -326,7 +329,7 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
             }
             svg.close_group();
         }
-        if s.markers {
+        if s.markers || s.style == Style::Points {
             let r = marker_radius(s.width);
             svg.open_group(&format!("fill=\"{color}\""));
             for &(x, y) in &s.points {
@@ -443,8 +446,10 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
                 let color = series_color(s, *i);
                 let cy = by + pad + 1.0 + LEGEND_SIZE / 2.0 + row * k as f64;
                 let sx = bx + pad;
-                svg.line(sx, cy, sx + sample, cy, &stroke_attrs(&color, s.width, s.style));
-                if s.markers {
+                if s.style != Style::Points {
+                    svg.line(sx, cy, sx + sample, cy, &stroke_attrs(&color, s.width, s.style));
+                }
+                if s.markers || s.style == Style::Points {
                     svg.circle(sx + sample / 2.0, cy, marker_radius(s.width), &format!("fill=\"{color}\""));
                 }
                 svg.text(sx + sample + 7.0, cy + LEGEND_SIZE * 0.36, &s.label, &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""));
