@@ -584,7 +584,7 @@ pub struct OutputSpec {
     /// SI dimension of the reduced value.
     pub dim: Dim,
     pub reduction: Reduction,
-    /// For `end`: the state index; otherwise the slot reduced each step.
+    /// The slot reduced each step; for `end`, the state's slot (`state` names the state).
     pub slot: u32,
     pub state: Option<usize>,
     pub scale: f64,
@@ -1061,17 +1061,23 @@ pub fn compile_pipeline(
         return Compiled { program: None, diags: b.diags, departures: b.departures, graph: Some(graph) };
     }
     let [design_code, leg_code, mut step_code] = std::mem::take(&mut b.code);
-    // A per-step rate `r = -x` read by nothing else becomes "state -= x h": one op fewer on
-    // the step's critical path, same bits.
-    for (st, _, _) in states.iter_mut() {
-        let Some(r) = st.rate else { continue };
+    // A per-step rate `r = -x` read by nothing but rates becomes "state -= x h": one op
+    // fewer on the step's critical path, same bits. Equal rates share one slot (value
+    // numbering), so every state whose rate is `r` is re-pointed together.
+    for i in 0..states.len() {
+        let Some(r) = states[i].0.rate else { continue };
+        if states[i].0.negate {
+            continue;
+        }
         let readers = |code: &[Op]| code.iter().flat_map(crate::vm::reads).filter(|x| *x == r).count();
         let elsewhere = readers(&design_code) + readers(&leg_code) + readers(&step_code) + outputs.iter().filter(|o| o.slot == r).count();
         if let Some(pos) = step_code.iter().position(|op| matches!(op, Op::Un(crate::vm::Un::Neg, d, _) if *d == r)) {
             if elsewhere == 0 {
                 if let Op::Un(_, _, x) = step_code.remove(pos) {
-                    st.rate = Some(x);
-                    st.negate = true;
+                    for (st, _, _) in states.iter_mut().filter(|(st, _, _)| st.rate == Some(r) && !st.negate) {
+                        st.rate = Some(x);
+                        st.negate = true;
+                    }
                 }
             }
         }
