@@ -140,7 +140,7 @@ pub enum Command {
     },
     /// Search a sweep's design space for the feasible design of least cost (pattern search).
     #[command(
-        after_help = "The sweep's `vary` lines are the design variables and their bounds (linspace and range are\ncontinuous, lists are discrete), its `cost` is minimised and its constraints must hold.\nA Latin hypercube of --starts designs is evaluated, then a pattern search runs from each of\nthe --searches best feasible ones. The result does not depend on --threads.\n\nExamples:\n  rdaa optimize studies/uav_challenge_sweep.rdaa --out opt/\n  rdaa optimize studies/thesis_sweep.rdaa --out opt/ --starts 200 --searches 5"
+        after_help = "The sweep's `vary` lines are the design variables and their bounds (linspace and range are\ncontinuous, lists are discrete), its `cost` is minimised and its constraints must hold.\nA Latin hypercube of --starts designs is evaluated, then a pattern search runs from each of\nthe --searches best feasible ones. The result does not depend on --threads.\n\nExamples:\n  rdaa optimize studies/uav_challenge.rdaa --out opt/\n  rdaa optimize studies/thesis_sweep.rdaa --out opt/ --starts 200 --searches 5"
     )]
     Optimize {
         file: PathBuf,

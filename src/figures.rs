@@ -308,7 +308,18 @@ pub fn optimize_plot(results: &Path, dir: &Path) -> Result<Vec<PathBuf>, String>
     let mut lines = text.lines();
     let cols: Vec<&str> = lines.next().ok_or_else(|| format!("{} is empty", path.display()))?.split(',').collect();
     let col = |name: &str| cols.iter().position(|c| *c == name).ok_or_else(|| format!("{} has no `{name}` column", path.display()));
-    let (ei, si, ci, fi) = (col("evaluation")?, col("search")?, col("cost")?, col("feasible")?);
+    let (si, ci, fi) = (col("search")?, col("cost")?, col("feasible")?);
+    // Per evaluation (its row number): the search that made it and its cost (+inf when
+    // infeasible).
+    let mut rows: Vec<(usize, f64)> = Vec::new();
+    for (row, l) in lines.enumerate() {
+        let f: Vec<&str> = l.split(',').collect();
+        let Some(search) = f.get(si).and_then(|x| x.parse::<usize>().ok()) else {
+            return Err(format!("{}: line {} is not an evaluation", path.display(), row + 2));
+        };
+        let cost = if f.get(fi) == Some(&"1") { f.get(ci).and_then(|x| x.parse().ok()).unwrap_or(f64::NAN) } else { f64::INFINITY };
+        rows.push((search, cost));
+    }
     let manifest: Option<serde_json::Value> =
         std::fs::read_to_string(results.join("optimize.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
     let unit = manifest
@@ -319,43 +330,47 @@ pub fn optimize_plot(results: &Path, dir: &Path) -> Result<Vec<PathBuf>, String>
         })
         .unwrap_or_default();
     let name = manifest.as_ref().and_then(|m| m["sweep"].as_str().map(String::from)).unwrap_or_else(|| "optimize".into());
-    let mut starts = Vec::new();
-    // Per search: its points (evaluation, best cost so far), begun at its start design.
+    let cost_of = |id: u64| rows.get(id as usize).map_or(f64::NAN, |r| r.1);
+    let starts: Vec<(f64, f64)> =
+        rows.iter().enumerate().filter(|(_, r)| r.0 == 0 && r.1.is_finite()).map(|(i, r)| (i as f64, r.1)).collect();
+    let count = rows.iter().map(|r| r.0).max().unwrap_or(0);
     let mut searches: Vec<Vec<(f64, f64)>> = Vec::new();
-    let start_cost = |m: &serde_json::Value, k: usize| -> Option<f64> {
-        let s = m["searches"][k]["start"].as_u64()?;
-        text.lines().nth(s as usize + 1)?.split(',').nth(ci)?.parse().ok()
-    };
-    for (row, l) in lines.enumerate() {
-        let f: Vec<&str> = l.split(',').collect();
-        let num = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok());
-        let (Some(e), Some(search)) = (num(ei), f.get(si).and_then(|x| x.parse::<usize>().ok())) else {
-            return Err(format!("{}: line {} is not an evaluation", path.display(), row + 2));
-        };
-        let cost = if f.get(fi) == Some(&"1") { num(ci).unwrap_or(f64::NAN) } else { f64::INFINITY };
-        if search == 0 {
-            if cost.is_finite() {
-                starts.push((e, cost));
+    for k in 1..=count {
+        let own: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].0 == k).collect();
+        let (Some(&first), Some(&last)) = (own.first(), own.last()) else { continue };
+        let info = manifest.as_ref().map(|m| &m["searches"][k - 1]).filter(|v| v.is_object());
+        let mut curve = Vec::new();
+        match info.and_then(|v| Some((v["start"].as_u64()?, v["moves"].as_array()?))) {
+            // The search's own moves: its best may be a design another search evaluated.
+            Some((start, moves)) => {
+                let mut best = cost_of(start);
+                curve.push((first as f64, best));
+                for m in moves {
+                    let (Some(done), Some(id)) = (m[0].as_u64(), m[1].as_u64()) else { continue };
+                    let x = done.saturating_sub(1) as f64;
+                    curve.push((x, best));
+                    best = cost_of(id);
+                    curve.push((x, best));
+                }
+                curve.push((last as f64, best));
             }
-            continue;
+            // Without the manifest: the best of the search's own evaluations so far.
+            None => {
+                let mut best = f64::INFINITY;
+                for &i in &own {
+                    best = best.min(rows[i].1);
+                    if best.is_finite() {
+                        curve.push((i as f64, best));
+                    }
+                }
+            }
         }
-        while searches.len() < search {
-            let k = searches.len();
-            let first = manifest.as_ref().and_then(|m| start_cost(m, k)).map(|c| vec![(e, c)]).unwrap_or_default();
-            searches.push(first);
-        }
-        let s = &mut searches[search - 1];
-        let best = s.last().map_or(f64::INFINITY, |p| p.1);
-        if cost < best {
-            s.push((e, cost));
-        } else if let Some(&(_, b)) = s.last() {
-            s.push((e, b));
-        }
+        searches.push(curve);
     }
     // The y axis spans the searches (their starts at the top), so that their progress is
     // visible; costlier starting designs fall off the top.
-    let lo = searches.iter().flatten().chain(&starts).map(|p| p.1).fold(f64::INFINITY, f64::min);
-    let hi = searches.iter().filter_map(|s| s.first().map(|p| p.1)).fold(f64::NEG_INFINITY, f64::max);
+    let lo = searches.iter().flatten().chain(&starts).map(|p| p.1).filter(|c| c.is_finite()).fold(f64::INFINITY, f64::min);
+    let hi = searches.iter().filter_map(|s| s.first().map(|p| p.1)).filter(|c| c.is_finite()).fold(f64::NEG_INFINITY, f64::max);
     let hi = if hi.is_finite() { hi } else { starts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max) };
     let y_range = (lo.is_finite() && hi > lo).then(|| (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)));
     let mut series = vec![Series { style: Style::Points, ..Series::new(format!("starting designs ({} feasible)", starts.len()), starts) }];

@@ -151,6 +151,21 @@ pub fn reads(op: &Op) -> Vec<u32> {
     }
 }
 
+fn reads_register(op: &Op) -> bool {
+    matches!(
+        op,
+        Op::AddR(..)
+            | Op::MulR(..)
+            | Op::SubRC(..)
+            | Op::SubCR(..)
+            | Op::DivRC(..)
+            | Op::DivCR(..)
+            | Op::SquareR(_)
+            | Op::SqrtR(_)
+            | Op::CmpSelectR(..)
+    )
+}
+
 /// `op` reading slot `t`, the result of the op before it, from the register where it can.
 fn read_register(op: Op, t: u32) -> Op {
     match op {
@@ -265,6 +280,9 @@ pub struct Code {
 
 impl Code {
     pub fn new(ops: Vec<Op>) -> Code {
+        // The register holds the previous op's result: the first op has none to read (`run`
+        // and `run_lanes` would disagree on what it reads).
+        assert!(ops.first().is_none_or(|op| !reads_register(op)), "the first op of a code list reads the result register");
         let needs = ops.iter().map(|o| o.max_slot() as usize + 1).max().unwrap_or(0);
         Code { ops, needs }
     }

@@ -173,10 +173,12 @@ fn huge_and_malformed_numbers() {
     check_text("geometry g { x = 1e }");
 }
 
-/// A random straight-line program in single-assignment form over `INPUTS` input slots:
-/// each op writes the next slot and reads earlier ones, mostly the one just written (so the
-/// register forms and the reordering of `vm::fuse` get exercised).
-fn random_program(spec: &[(u8, u8, u8, u8)]) -> Vec<rdaa::vm::Op> {
+/// A random straight-line program over `INPUTS` input slots: each op reads earlier slots,
+/// mostly the one just written (so the register forms and the reordering of `vm::fuse` get
+/// exercised), and writes the next slot. With `reuse`, some ops overwrite an earlier
+/// temporary instead, so the list is not in single-assignment form (`fuse` must then keep
+/// the order, and still fuse correctly).
+fn random_program(spec: &[(u8, u8, u8, u8)], reuse: bool) -> Vec<rdaa::vm::Op> {
     use rdaa::vm::{Bin, Op, Un};
     let mut ops = Vec::new();
     let mut next = INPUTS as u32;
@@ -184,6 +186,16 @@ fn random_program(spec: &[(u8, u8, u8, u8)]) -> Vec<rdaa::vm::Op> {
         // Operand choice: 0..3 is the last slot written, otherwise any earlier slot.
         let pick = |sel: u8| if sel % 4 < 2 || next == 0 { next.saturating_sub(1) } else { sel as u32 % next };
         let (x, y, z) = (pick(a), pick(b), pick(c));
+        let overwrite = reuse && kind % 12 != 11 && kind >= 200 && next > INPUTS as u32;
+        if overwrite {
+            let d = INPUTS as u32 + c as u32 % (next - INPUTS as u32);
+            ops.push(match kind % 3 {
+                0 => Op::Add(d, x, y),
+                1 => Op::Mul(d, y, x),
+                _ => Op::Sub(d, x, y),
+            });
+            continue;
+        }
         let d = next;
         let op = match kind % 12 {
             0 => Op::Add(d, x, y),
@@ -227,9 +239,10 @@ proptest! {
         spec in proptest::collection::vec((0u8..255, 0u8..255, 0u8..255, 0u8..255), 1..40),
         inputs in proptest::collection::vec(0u8..10, INPUTS),
         kept in 0usize..2,
+        reuse: bool,
     ) {
         use rdaa::vm::{fuse, Code, LANES};
-        let ops = random_program(&spec);
+        let ops = random_program(&spec, reuse);
         let slots = ops.iter().map(|o| o.dst() as usize + 1).max().unwrap_or(INPUTS).max(INPUTS);
         let mut init = vec![0.0; slots];
         init[..INPUTS].copy_from_slice(&input_values(&inputs));

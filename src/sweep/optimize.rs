@@ -16,8 +16,8 @@
 //!
 //! Infeasible designs and NaN costs count as +inf, so a search never leaves the feasible
 //! region. Every batch of designs is evaluated in parallel, and each choice depends only on
-//! the values (ties go to the earlier design), so the result and the trace are the same for
-//! any thread count. Designs are remembered by their values and never evaluated twice.
+//! the values (ties go to the earlier poll point), so the result and the trace are the same
+//! for any thread count. Designs are remembered by their values and never evaluated twice.
 
 use std::collections::HashMap;
 
@@ -66,6 +66,10 @@ pub struct Search {
     pub delta: f64,
     /// Why it stopped.
     pub stop: &'static str,
+    /// Each move as (evaluations done when it was made, the new best evaluation). The best
+    /// may be a design an earlier search evaluated, so the trace's `search` column alone
+    /// does not give a search's progress.
+    pub moves: Vec<(u64, u64)>,
 }
 
 pub struct Outcome {
@@ -210,6 +214,7 @@ impl<'a> Searcher<'a> {
         let mut iterations = 0;
         let mut failed_at_delta = 0;
         let mut restarted_at = best;
+        let mut moves = Vec::new();
         let continuous = self.vars.iter().any(|v| matches!(v, Var::Continuous { .. }));
         let stop = loop {
             if self.budget_left() == 0 {
@@ -233,6 +238,7 @@ impl<'a> Searcher<'a> {
                 }
             }
             if moved {
+                moves.push((self.trace.len() as u64, best));
                 // A success suggests a longer step may pay too.
                 delta = (2.0 * delta).min(0.25);
                 failed_at_delta = 0;
@@ -248,7 +254,8 @@ impl<'a> Searcher<'a> {
                 if failed_at_delta == 2 {
                     failed_at_delta = 0;
                     delta /= 2.0;
-                    if delta < tol {
+                    // (A tolerance of 0 or NaN still ends: at the resolution of f64.)
+                    if delta < tol.max(f64::EPSILON) {
                         // Converged. A search that stalls early on a curved boundary often
                         // gets going again from the full step, so restart while a restart
                         // gains more than 0.01 % of the cost.
@@ -262,7 +269,7 @@ impl<'a> Searcher<'a> {
                 }
             }
         };
-        Search { start: start.1, best, iterations, delta, stop }
+        Search { start: start.1, best, iterations, delta, stop, moves }
     }
 }
 
@@ -353,6 +360,8 @@ struct SearchJson {
     iterations: u64,
     delta: f64,
     stop: &'static str,
+    /// [evaluations done, new best evaluation] per move.
+    moves: Vec<(u64, u64)>,
 }
 
 /// The header fields after the index column of `points.csv`.
@@ -403,6 +412,7 @@ pub fn write(plan: &SweepPlan, o: &Options, out: &Outcome, dir: &std::path::Path
                 iterations: s.iterations,
                 delta: s.delta,
                 stop: s.stop,
+                moves: s.moves.clone(),
             })
             .collect(),
     };
@@ -419,12 +429,15 @@ pub fn report(plan: &SweepPlan, out: &Outcome) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
     let starts = out.trace.iter().filter(|e| e.phase == 0).count();
+    let feasible = out.trace.iter().filter(|e| e.phase == 0 && objective(&e.row).is_finite()).count();
+    let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
     let _ = writeln!(
         s,
-        "optimize {}: {} evaluations ({starts} starting designs, {} pattern searches)",
+        "optimize {}: {} ({}, {feasible} feasible; {})",
         plan.name,
-        out.trace.len(),
-        out.searches.len()
+        plural(out.trace.len(), "evaluation", "evaluations"),
+        plural(starts, "starting design", "starting designs"),
+        plural(out.searches.len(), "pattern search", "pattern searches")
     );
     for (k, r) in out.searches.iter().enumerate() {
         let _ = writeln!(
