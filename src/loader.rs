@@ -220,7 +220,8 @@ impl World {
 /// Loads `path` and everything it imports and uses. Returns the world even when there were
 /// errors, so that later phases can still report theirs ("all errors of a file at once").
 pub fn load(path: &Path, search: &SearchPath) -> (World, Vec<Diagnostic>) {
-    let mut l = Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new() };
+    let mut l =
+        Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new(), used: Default::default() };
     match read_source(path) {
         Ok(text) => {
             let fid = l.world.sources.add(path.display().to_string(), Some(canonical(path)), text);
@@ -238,7 +239,8 @@ pub fn load(path: &Path, search: &SearchPath) -> (World, Vec<Diagnostic>) {
 /// Loads source text that is not in a file (tests, fuzzing). Imports resolve against the
 /// current folder.
 pub fn load_text(name: &str, text: &str, search: &SearchPath) -> (World, Vec<Diagnostic>) {
-    let mut l = Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new() };
+    let mut l =
+        Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new(), used: Default::default() };
     let fid = l.world.sources.add(name.to_string(), None, text.to_string());
     l.world.root_file = Some(fid);
     l.load_file(fid);
@@ -247,7 +249,8 @@ pub fn load_text(name: &str, text: &str, search: &SearchPath) -> (World, Vec<Dia
 
 /// Loads one model module by id (for `rdaa models` and standalone checks).
 pub fn load_module(id: &str, search: &SearchPath) -> (World, Vec<Diagnostic>) {
-    let mut l = Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new() };
+    let mut l =
+        Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new(), used: Default::default() };
     l.use_module(&ast::Ident { name: id.into(), span: Span::new(FileId(u32::MAX), 0, 0) }, None);
     (l.world, l.errors)
 }
@@ -265,7 +268,14 @@ pub fn read_source(path: &Path) -> Result<String, String> {
     if meta.len() > syntax_limit() as u64 {
         return Err(format!("the file is {} bytes, more than the {} bytes rdaa accepts", meta.len(), syntax_limit()));
     }
-    let bytes = std::fs::read(path).map_err(|e| io_reason(&e))?;
+    // Read at most one byte past the limit: a device or a FIFO reports length 0 and could
+    // otherwise be read forever (`/dev/zero`).
+    let mut bytes = Vec::new();
+    let file = std::fs::File::open(path).map_err(|e| io_reason(&e))?;
+    std::io::Read::read_to_end(&mut std::io::Read::take(file, syntax_limit() as u64 + 1), &mut bytes).map_err(|e| io_reason(&e))?;
+    if bytes.len() > syntax_limit() {
+        return Err(format!("it holds more than the {} bytes rdaa accepts", syntax_limit()));
+    }
     String::from_utf8(bytes)
         .map_err(|e| format!("it is not UTF-8 text (invalid byte at offset {}); is it a binary file?", e.utf8_error().valid_up_to()))
 }
@@ -290,6 +300,9 @@ struct Loader<'a> {
     stack: Vec<PathBuf>,
     /// Files already loaded (a file imported twice is read once).
     done: Vec<PathBuf>,
+    /// Module ids already looked up: a module is loaded once, even when modules `use` each
+    /// other (or themselves) before their `model` item is reached.
+    used: std::collections::HashSet<String>,
 }
 
 impl Loader<'_> {
@@ -378,7 +391,7 @@ impl Loader<'_> {
     }
 
     fn use_module(&mut self, id: &ast::Ident, from: Option<FileId>) {
-        if self.world.models.contains_key(&id.name) {
+        if self.world.models.contains_key(&id.name) || !self.used.insert(id.name.clone()) {
             return;
         }
         let found = self.search.locate(&id.name);

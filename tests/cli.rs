@@ -295,3 +295,29 @@ fn uav_challenge_study_tells_which_design_meets_the_mission() {
     assert!(reserve("heli_small") < 0.0, "the small battery runs out");
     assert!(reserve("heli_long") > 10.0, "the long rotor lands with a reserve");
 }
+
+#[test]
+fn modules_that_use_each_other_or_themselves_load_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let models = dir.path().join("lib");
+    std::fs::create_dir_all(&models).unwrap();
+    let module = |id: &str, uses: &str| format!("use {uses}\nmodel {id} {{\n  in x: m\n  out y: m\n  y = 2 * x\n}}\n");
+    std::fs::write(models.join("ping.rdaa"), module("ping", "pong")).unwrap();
+    std::fs::write(models.join("pong.rdaa"), module("pong", "ping")).unwrap();
+    std::fs::write(models.join("narcissus.rdaa"), module("narcissus", "narcissus")).unwrap();
+    let study = dir.path().join("s.rdaa");
+    std::fs::write(&study, "use ping\nuse narcissus\n").unwrap();
+    let o = rdaa(&["check", study.to_str().unwrap(), "--models", models.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("3 model modules"), "{}", text(&o));
+}
+
+#[test]
+fn a_device_is_not_read_forever() {
+    if !Path::new("/dev/zero").exists() {
+        return;
+    }
+    let o = rdaa(&["check", "/dev/zero"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("more than the 8388608 bytes"), "{}", text(&o));
+}
