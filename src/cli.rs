@@ -180,6 +180,9 @@ pub enum Command {
         /// Size of the ranking (default: the sweep's `rank`).
         #[arg(long)]
         rank: Option<usize>,
+        /// Replace an existing points.csv in the output folder.
+        #[arg(long)]
+        force: bool,
     },
     /// Draw figures as SVG and PNG: the thesis's hover analysis, mission profiles, sweep plots.
     #[command(
@@ -284,7 +287,7 @@ fn dispatch(cli: &Cli) -> u8 {
         Command::Sweep { file, out, limit, shard, resume, force, which, quiet } => {
             cmd_sweep(&cli.global, file, out, *limit, *shard, *resume, *force, which.as_deref(), *quiet)
         }
-        Command::Merge { out, shards, rank } => cmd_merge(out, shards, *rank),
+        Command::Merge { out, shards, rank, force } => cmd_merge(out, shards, *rank, *force),
         Command::Optimize { file, out, starts, searches, max_evals, tol, seed, which, quiet } => {
             let opts = OptimizeArgs { starts: *starts, searches: *searches, max_evals: *max_evals, tol: *tol, seed: *seed };
             cmd_optimize(&cli.global, file, out, &opts, which.as_deref(), *quiet)
@@ -702,8 +705,8 @@ fn cmd_sweep(
     }
 }
 
-fn cmd_merge(out: &Path, shards: &[PathBuf], rank: Option<usize>) -> u8 {
-    match crate::sweep::merge(shards, out, rank) {
+fn cmd_merge(out: &Path, shards: &[PathBuf], rank: Option<usize>, force: bool) -> u8 {
+    match crate::sweep::merge(shards, out, rank, force) {
         Ok((rows, feasible)) => {
             outln!("merged {} shards: {rows} points ({feasible} feasible) into {}", shards.len(), out.join("points.csv").display());
             EXIT_OK

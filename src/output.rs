@@ -182,27 +182,61 @@ pub fn to_json(t: &Table) -> Vec<u8> {
     v
 }
 
-/// Writes several files as one result: every file is first written and synced under a
-/// temporary name in the same folder; then the previous files are moved aside, the new ones
-/// renamed into place, and the old ones deleted. If any step fails, the new files are
-/// removed and the previous ones restored, so the folder holds either the whole previous
-/// result or the whole new one, never a mix or a partial file.
+/// Writes several files as one result. Every file is first written and synced under a
+/// temporary name in the same folder. The previous version of each target gets a second
+/// name (a hard link, or a copy where links are not possible), then each new file is
+/// renamed over its target, which replaces it atomically: at every moment a target holds
+/// either its previous or its new content, never a partial file, and it never disappears.
+/// If any step fails, the targets already replaced get their previous content back, new
+/// targets are removed, and the function returns the error, so the folder holds the whole
+/// previous result. (Only a kill between two renames of one set can leave some files new
+/// and some old.) Temporary files that a killed run left behind are removed first.
 pub fn write_atomically(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create output folder {}: {}", dir.display(), crate::loader::io_reason(&e)))?;
-    let pid = std::process::id();
-    let mut temps: Vec<(PathBuf, PathBuf)> = Vec::new();
+    write_set(dir, files, &[])
+}
+
+/// The temporary name under which `name` is written in `dir` before it is renamed into
+/// place (a caller that streams a large file writes it there itself).
+pub fn temp_name(dir: &Path, name: &str) -> PathBuf {
+    dir.join(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// [`write_atomically`], with some files of the set already written and synced by the
+/// caller at their [`temp_name`]: `(that path, target name)`. Those temporary files are
+/// consumed (renamed into place, or removed on failure).
+pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], written: &[(PathBuf, &str)]) -> Result<Vec<PathBuf>, String> {
+    let io = crate::loader::io_reason;
     let remove_all = |paths: &mut dyn Iterator<Item = &PathBuf>| {
         for p in paths {
             let _ = std::fs::remove_file(p);
         }
     };
+    let all: Vec<&str> = files.iter().map(|f| f.0).chain(written.iter().map(|w| w.1)).collect();
+    for (i, name) in all.iter().enumerate() {
+        if all[..i].contains(name) {
+            remove_all(&mut written.iter().map(|w| &w.0));
+            return Err(format!("internal error: {name} is written twice in one result"));
+        }
+    }
+    if let Err(e) = std::fs::create_dir_all(dir) {
+        remove_all(&mut written.iter().map(|w| &w.0));
+        return Err(format!("cannot create output folder {}: {}", dir.display(), io(&e)));
+    }
+    let pid = std::process::id();
+    remove_stale(dir, &all, pid);
+    let mut temps: Vec<(PathBuf, PathBuf)> = written.iter().map(|(tmp, name)| (tmp.clone(), dir.join(name))).collect();
+    if let Some((_, t)) = temps.iter().find(|(_, t)| t.is_dir()) {
+        let msg = format!("{} is a folder; cannot write results there", t.display());
+        remove_all(&mut temps.iter().map(|t| &t.0));
+        return Err(msg);
+    }
     for (name, bytes) in files {
         let target = dir.join(name);
         if target.is_dir() {
             remove_all(&mut temps.iter().map(|t| &t.0));
             return Err(format!("{} is a folder; cannot write results there", target.display()));
         }
-        let tmp = dir.join(format!(".{name}.tmp-{pid}"));
+        let tmp = temp_name(dir, name);
         let res = (|| -> std::io::Result<()> {
             let mut f = std::fs::File::create(&tmp)?;
             f.write_all(bytes)?;
@@ -211,34 +245,42 @@ pub fn write_atomically(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<Vec<Pat
         if let Err(e) = res {
             let _ = std::fs::remove_file(&tmp);
             remove_all(&mut temps.iter().map(|t| &t.0));
-            return Err(format!("cannot write {}: {}", tmp.display(), crate::loader::io_reason(&e)));
+            return Err(format!("cannot write {}: {}", tmp.display(), io(&e)));
         }
         temps.push((tmp, target));
     }
-    // Move the previous result aside, then put the new one in place.
+    // Keep the previous results under a second name, then rename the new ones over them.
     let mut backups: Vec<(PathBuf, PathBuf)> = Vec::new();
     let mut placed: Vec<PathBuf> = Vec::new();
     let mut failure = None;
     for (tmp, target) in &temps {
         if target.exists() {
             let bak = dir.join(format!(".{}.bak-{pid}", target.file_name().unwrap().to_string_lossy()));
-            if let Err(e) = std::fs::rename(target, &bak) {
-                failure = Some(format!("cannot move the previous {} aside: {}", target.display(), crate::loader::io_reason(&e)));
+            let _ = std::fs::remove_file(&bak);
+            if let Err(e) = std::fs::hard_link(target, &bak).or_else(|_| std::fs::copy(target, &bak).map(|_| ())) {
+                failure = Some(format!("cannot keep the previous {} while writing: {}", target.display(), io(&e)));
                 break;
             }
             backups.push((bak, target.clone()));
         }
         if let Err(e) = std::fs::rename(tmp, target) {
-            failure = Some(format!("cannot move results into {}: {}", target.display(), crate::loader::io_reason(&e)));
+            failure = Some(format!("cannot move results into {}: {}", target.display(), io(&e)));
             break;
         }
         placed.push(target.clone());
     }
     if let Some(msg) = failure {
-        remove_all(&mut placed.iter());
-        for (bak, target) in &backups {
-            let _ = std::fs::rename(bak, target);
+        for target in &placed {
+            match backups.iter().find(|(_, t)| t == target) {
+                Some((bak, _)) => {
+                    let _ = std::fs::rename(bak, target);
+                }
+                None => {
+                    let _ = std::fs::remove_file(target);
+                }
+            }
         }
+        remove_all(&mut backups.iter().map(|b| &b.0));
         remove_all(&mut temps.iter().map(|t| &t.0));
         return Err(msg);
     }
@@ -247,6 +289,30 @@ pub fn write_atomically(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<Vec<Pat
         let _ = d.sync_all();
     }
     Ok(placed)
+}
+
+/// Removes `.NAME.tmp-PID` and `.NAME.bak-PID` files of these targets left by runs that were
+/// killed (their process is gone). Where processes cannot be checked (no `/proc`), nothing
+/// is removed.
+fn remove_stale(dir: &Path, names: &[&str], pid: u32) {
+    let proc = Path::new("/proc");
+    if !proc.join("self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let n = e.file_name().to_string_lossy().into_owned();
+        for name in names {
+            for kind in [".tmp-", ".bak-"] {
+                let Some(owner) = n.strip_prefix(&format!(".{name}{kind}")) else { continue };
+                if let Ok(p) = owner.parse::<u32>() {
+                    if p != pid && !proc.join(owner).exists() {
+                        let _ = std::fs::remove_file(e.path());
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// Thesis-style text tables: for each (case, geometry) and output, legs down, missions across.
@@ -296,5 +362,55 @@ pub fn sci(x: f64) -> String {
         crate::thesis::sci(x, 4)
     } else {
         fmt_f64(x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::write_atomically;
+
+    fn names(dir: &std::path::Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn replaces_a_set_and_leaves_nothing_else() {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(d.path().join("a.csv"), "old a").unwrap();
+        write_atomically(d.path(), &[("a.csv", b"new a".to_vec()), ("b.csv", b"new b".to_vec())]).unwrap();
+        assert_eq!(std::fs::read_to_string(d.path().join("a.csv")).unwrap(), "new a");
+        assert_eq!(std::fs::read_to_string(d.path().join("b.csv")).unwrap(), "new b");
+        assert_eq!(names(d.path()), ["a.csv", "b.csv"]);
+    }
+
+    #[test]
+    fn a_failure_keeps_the_previous_set() {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(d.path().join("a.csv"), "old a").unwrap();
+        std::fs::create_dir(d.path().join("b.csv")).unwrap();
+        let e = write_atomically(d.path(), &[("a.csv", b"new a".to_vec()), ("b.csv", b"new b".to_vec())]).unwrap_err();
+        assert!(e.contains("is a folder"), "{e}");
+        assert_eq!(std::fs::read_to_string(d.path().join("a.csv")).unwrap(), "old a");
+        assert_eq!(names(d.path()), ["a.csv", "b.csv"]);
+        // A name given twice is refused before anything is written.
+        let e = write_atomically(d.path(), &[("c.csv", vec![]), ("c.csv", vec![])]).unwrap_err();
+        assert!(e.contains("twice"), "{e}");
+        assert_eq!(names(d.path()), ["a.csv", "b.csv"]);
+    }
+
+    #[test]
+    fn leftovers_of_killed_runs_are_removed_and_live_ones_kept() {
+        if !std::path::Path::new("/proc/self").exists() {
+            return;
+        }
+        let d = tempfile::tempdir().unwrap();
+        // No process has pid 4294967295; pid 1 always runs.
+        for n in [".a.csv.tmp-4294967295", ".a.csv.bak-4294967295", ".a.csv.tmp-1", ".other.tmp-4294967295"] {
+            std::fs::write(d.path().join(n), "x").unwrap();
+        }
+        write_atomically(d.path(), &[("a.csv", b"a".to_vec())]).unwrap();
+        assert_eq!(names(d.path()), [".a.csv.tmp-1", ".other.tmp-4294967295", "a.csv"]);
     }
 }

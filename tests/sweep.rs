@@ -275,6 +275,8 @@ fn ctrl_c_leaves_a_resumable_result() {
     let whole = tempfile::tempdir().unwrap();
     assert!(rdaa(&["sweep", file, "-q", "--limit", "1500", "--out", whole.path().to_str().unwrap()]).status.success());
     let d = tempfile::tempdir().unwrap();
+    // A ranking left by some earlier run must not sit next to the new partial points.
+    std::fs::write(d.path().join("ranking.csv"), "stale\n").unwrap();
     let child = Command::new(env!("CARGO_BIN_EXE_rdaa"))
         .args(["sweep", file, "-q", "--limit", "1500", "--out", d.path().to_str().unwrap()])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -295,4 +297,72 @@ fn ctrl_c_leaves_a_resumable_result() {
     let o = rdaa(&["sweep", file, "-q", "--limit", "1500", "--resume", "--out", d.path().to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(read(d.path().join("points.csv")), read(whole.path().join("points.csv")));
+}
+
+#[test]
+fn merge_orders_empty_shards_by_number_and_checks_every_row() {
+    let whole = tempfile::tempdir().unwrap();
+    assert!(sweep("grid", whole.path(), &["--limit", "3"]).status.success());
+    // --limit 3 in 4 shards: shard 1 is empty and shares its start with shard 2.
+    let parts: Vec<tempfile::TempDir> = (0..4).map(|_| tempfile::tempdir().unwrap()).collect();
+    for (k, d) in parts.iter().enumerate() {
+        let o = sweep("grid", d.path(), &["--limit", "3", "--shard", &format!("{}/4", k + 1)]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let p: Vec<&str> = parts.iter().map(|d| d.path().to_str().unwrap()).collect();
+    let merged = tempfile::tempdir().unwrap();
+    let o = rdaa(&["merge", "--out", merged.path().to_str().unwrap(), p[1], p[0], p[2], p[3]]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(read(merged.path().join("points.csv")), read(whole.path().join("points.csv")));
+    assert_eq!(read(merged.path().join("ranking.csv")), read(whole.path().join("ranking.csv")));
+    // The merged folder now holds a result: merging again needs --force, and --force
+    // gives the same bytes and leaves no temporary file.
+    let o = rdaa(&["merge", "--out", merged.path().to_str().unwrap(), p[0], p[1], p[2], p[3]]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--force"), "{}", text(&o));
+    let o = rdaa(&["merge", "--force", "--out", merged.path().to_str().unwrap(), p[0], p[1], p[2], p[3]]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(read(merged.path().join("points.csv")), read(whole.path().join("points.csv")));
+    let mut names: Vec<String> =
+        std::fs::read_dir(merged.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, ["points.csv", "ranking.csv", "sweep.json"]);
+    // A shard whose rows are not its points is refused, and the target is left alone.
+    let points = parts[2].path().join("points.csv");
+    let edited = String::from_utf8(read(points.clone())).unwrap().replacen("\n1,", "\n7,", 1);
+    std::fs::write(&points, edited).unwrap();
+    let fresh = tempfile::tempdir().unwrap();
+    let o = rdaa(&["merge", "--out", fresh.path().to_str().unwrap(), p[0], p[1], p[2], p[3]]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("expected point 1"), "{}", text(&o));
+    assert_eq!(std::fs::read_dir(fresh.path()).unwrap().count(), 0, "nothing written");
+}
+
+#[test]
+fn resume_after_a_kill_inside_the_header_starts_over() {
+    let whole = tempfile::tempdir().unwrap();
+    assert!(sweep("grid", whole.path(), &["--limit", "10"]).status.success());
+    let d = tempfile::tempdir().unwrap();
+    assert!(sweep("grid", d.path(), &["--limit", "10"]).status.success());
+    std::fs::write(d.path().join("points.csv"), "point,ma").unwrap();
+    let o = sweep("grid", d.path(), &["--limit", "10", "--resume"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(read(d.path().join("points.csv")), read(whole.path().join("points.csv")));
+    // A file converted to CRLF says so.
+    let crlf = String::from_utf8(read(whole.path().join("points.csv"))).unwrap().replace('\n', "\r\n");
+    std::fs::write(d.path().join("points.csv"), crlf).unwrap();
+    let o = sweep("grid", d.path(), &["--limit", "10", "--resume"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("CRLF"), "{}", text(&o));
+}
+
+#[test]
+fn ranking_ties_at_zero_go_to_the_lower_point() {
+    let d = tempfile::tempdir().unwrap();
+    let points = d.path().join("points.csv");
+    std::fs::write(&points, "point,cost,feasible,violated\n0,1,1,\n1,0,1,\n2,-0,1,\n3,-1,0,c\n").unwrap();
+    let feasible = rdaa::sweep::rank_file(&points, &d.path().join("ranking.csv"), 2).unwrap();
+    assert_eq!(feasible, 3);
+    let ranking = String::from_utf8(read(d.path().join("ranking.csv"))).unwrap();
+    assert_eq!(ranking, "rank,point,cost,feasible,violated\n1,1,0,1,\n2,2,-0,1,\n");
 }

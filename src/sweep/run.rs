@@ -86,8 +86,9 @@ fn read_manifest(dir: &Path) -> Result<Manifest, String> {
 }
 
 /// Finds where a previous run stopped: truncates a torn last line and returns the number
-/// of complete rows (checked to be the contiguous indices `start..start+rows`).
-fn resume_point(path: &Path, head: &str, start: u64) -> Result<u64, String> {
+/// of complete rows (checked to be the contiguous indices `start..start+rows`), or None
+/// when the run was killed before its header was complete (the file must be started over).
+fn resume_point(path: &Path, head: &str, start: u64) -> Result<Option<u64>, String> {
     let mut f = std::fs::OpenOptions::new()
         .read(true)
         .write(true)
@@ -96,6 +97,15 @@ fn resume_point(path: &Path, head: &str, start: u64) -> Result<u64, String> {
     let mut first = String::new();
     BufReader::new(&mut f).read_line(&mut first).map_err(|e| e.to_string())?;
     if first != head {
+        if !first.ends_with('\n') && head.starts_with(&first) {
+            return Ok(None);
+        }
+        if first.ends_with("\r\n") && first.replace("\r\n", "\n") == head {
+            return Err(format!(
+                "{} has Windows line endings (CRLF), so it was converted after the run; convert it back (LF) to resume",
+                path.display()
+            ));
+        }
         return Err(format!("{} has other columns than this sweep; it is not a partial result of it", path.display()));
     }
     let len = f.metadata().map_err(|e| e.to_string())?.len();
@@ -138,7 +148,7 @@ fn resume_point(path: &Path, head: &str, start: u64) -> Result<u64, String> {
         }
         rows += 1;
     }
-    Ok(rows)
+    Ok(Some(rows))
 }
 
 /// Runs (or resumes) the sweep into `dir`.
@@ -161,6 +171,8 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
         complete: false,
     };
     let mut done = 0u64;
+    // Whether the rows go after those of an earlier run (resume), or a new file starts.
+    let mut append = false;
     if points_path.exists() {
         if opts.resume {
             let old = read_manifest(dir)?;
@@ -174,13 +186,31 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
                     old.end
                 ));
             }
-            done = resume_point(&points_path, &head, start)?;
+            match resume_point(&points_path, &head, start)? {
+                Some(rows) if rows > end - start => {
+                    return Err(format!("{} holds {rows} points, more than the {} of this run", points_path.display(), end - start));
+                }
+                Some(rows) => {
+                    done = rows;
+                    append = true;
+                }
+                None => {}
+            }
         } else if !opts.force {
             return Err(format!("{} already exists; use --resume to continue it or --force to start over", points_path.display()));
         }
     }
+    if !append {
+        // A fresh start: a ranking left by an earlier run would otherwise sit next to the
+        // new, still partial points.csv.
+        let ranking = dir.join("ranking.csv");
+        if ranking.is_file() {
+            std::fs::remove_file(&ranking)
+                .map_err(|e| format!("cannot remove the old {}: {}", ranking.display(), crate::loader::io_reason(&e)))?;
+        }
+    }
     write_json_atomic(&dir.join("sweep.json"), &manifest)?;
-    let mut file = if done > 0 || (opts.resume && points_path.exists()) {
+    let mut file = if append {
         std::fs::OpenOptions::new().append(true).open(&points_path).map_err(|e| e.to_string())?
     } else {
         let mut f = std::fs::File::create(&points_path)
@@ -253,6 +283,15 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
 /// Writes the top `n` feasible points of `points` (lowest cost first, ties by index) to
 /// `out` atomically. Returns the number of feasible points.
 pub fn rank_file(points: &Path, out: &Path, n: usize) -> Result<u64, String> {
+    let (text, feasible) = ranking(points, n)?;
+    let dir = out.parent().unwrap_or(Path::new("."));
+    let name = out.file_name().unwrap().to_string_lossy().into_owned();
+    crate::output::write_atomically(dir, &[(name.as_str(), text.into_bytes())])?;
+    Ok(feasible)
+}
+
+/// The text of `ranking.csv` for the points in `points`, and the number of feasible points.
+fn ranking(points: &Path, n: usize) -> Result<(String, u64), String> {
     #[derive(PartialEq)]
     struct Key(f64, u64, String);
     impl Eq for Key {}
@@ -263,7 +302,9 @@ pub fn rank_file(points: &Path, out: &Path, n: usize) -> Result<u64, String> {
     }
     impl Ord for Key {
         fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-            self.0.total_cmp(&o.0).then(self.1.cmp(&o.1))
+            // NaN costs never get here, so partial_cmp is total; it also makes -0 and +0
+            // one cost, so their tie goes to the lower index.
+            self.0.partial_cmp(&o.0).unwrap_or(std::cmp::Ordering::Equal).then(self.1.cmp(&o.1))
         }
     }
     let f = std::fs::File::open(points).map_err(|e| format!("cannot read {}: {}", points.display(), crate::loader::io_reason(&e)))?;
@@ -297,14 +338,13 @@ pub fn rank_file(points: &Path, out: &Path, n: usize) -> Result<u64, String> {
     for (i, k) in best.iter().enumerate() {
         text.push_str(&format!("{},{}\n", i + 1, k.2));
     }
-    let dir = out.parent().unwrap_or(Path::new("."));
-    let name = out.file_name().unwrap().to_string_lossy().into_owned();
-    crate::output::write_atomically(dir, &[(name.as_str(), text.into_bytes())])?;
-    Ok(feasible)
+    Ok((text, feasible))
 }
 
-/// Joins shard results into `out`: exactly the bytes a single-machine run writes.
-pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>) -> Result<(u64, u64), String> {
+/// Joins shard results into `out`: exactly the bytes a single-machine run writes. The three
+/// files are written as one set; an existing `points.csv` in `out` is replaced only with
+/// `force`.
+pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>, force: bool) -> Result<(u64, u64), String> {
     let mut ms: Vec<(Manifest, &PathBuf)> = Vec::new();
     for d in shards {
         ms.push((read_manifest(d)?, d));
@@ -312,7 +352,8 @@ pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>) -> Result<(u64
     if ms.is_empty() {
         return Err("no shard folders given".into());
     }
-    ms.sort_by_key(|(m, _)| m.start);
+    // By shard number: empty shards share a start, so the start alone does not order them.
+    ms.sort_by_key(|(m, _)| (m.shard.map_or(0, |s| s.0), m.start));
     let first = ms[0].0.clone();
     let n = first.shard.map(|s| s.1).ok_or("the first folder is not a shard (run with --shard K/N)")?;
     if ms.len() as u64 != n {
@@ -338,44 +379,57 @@ pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>) -> Result<(u64
     if expect != full {
         return Err(format!("the shards cover points 0..{expect}, the sweep has {full}"));
     }
+    if out.join("points.csv").exists() && !force {
+        return Err(format!(
+            "{} already exists; merge into another folder, or pass --force to replace it",
+            out.join("points.csv").display()
+        ));
+    }
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {}", out.display(), crate::loader::io_reason(&e)))?;
-    let tmp = out.join(format!(".points.csv.tmp-{}", std::process::id()));
+    let tmp = crate::output::temp_name(out, "points.csv");
     let res = (|| -> Result<u64, String> {
         let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(|e| e.to_string())?);
         let mut rows = 0u64;
-        for (i, (_, d)) in ms.iter().enumerate() {
-            let f = std::fs::File::open(d.join("points.csv"))
-                .map_err(|e| format!("cannot read {}: {}", d.join("points.csv").display(), crate::loader::io_reason(&e)))?;
+        for (i, (m, d)) in ms.iter().enumerate() {
+            let path = d.join("points.csv");
+            let f = std::fs::File::open(&path).map_err(|e| format!("cannot read {}: {}", path.display(), crate::loader::io_reason(&e)))?;
+            let mut next = m.start;
             for (j, l) in BufReader::new(f).lines().enumerate() {
                 let l = l.map_err(|e| e.to_string())?;
-                if j == 0 && i > 0 {
-                    continue;
-                }
-                if j > 0 {
+                if j == 0 {
+                    if i > 0 {
+                        continue;
+                    }
+                } else {
+                    // Every row is the next point of its shard.
+                    let index = l.split(',').next().and_then(|x| x.parse::<u64>().ok());
+                    if index != Some(next) || next >= m.end {
+                        return Err(format!("{} line {}: expected point {next} of {}..{}", path.display(), j + 1, m.start, m.end));
+                    }
+                    next += 1;
                     rows += 1;
                 }
                 w.write_all(l.as_bytes()).and_then(|_| w.write_all(b"\n")).map_err(|e| e.to_string())?;
+            }
+            if next != m.end {
+                return Err(format!("{} holds points {}..{next}, its manifest says {}..{}", path.display(), m.start, m.start, m.end));
             }
         }
         w.flush().map_err(|e| e.to_string())?;
         w.get_ref().sync_all().map_err(|e| e.to_string())?;
         Ok(rows)
     })();
-    let rows = match res {
+    let merged = Manifest { shard: None, start: 0, end: expect, complete: true, ..first };
+    let ranked = res.and_then(|rows| ranking(&tmp, rank.unwrap_or(merged.rank)).map(|r| (rows, r)));
+    let (rows, (ranking_text, feasible)) = match ranked {
         Ok(r) => r,
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
             return Err(e);
         }
     };
-    if rows != expect - first.start.min(0) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(format!("the shards hold {rows} rows, expected {expect}"));
-    }
-    std::fs::rename(&tmp, out.join("points.csv")).map_err(|e| e.to_string())?;
-    let merged = Manifest { shard: None, start: 0, end: expect, complete: true, ..first };
-    write_json_atomic(&out.join("sweep.json"), &merged)?;
-    let merged_rank = merged.rank;
-    let feasible = rank_file(&out.join("points.csv"), &out.join("ranking.csv"), rank.unwrap_or(merged_rank))?;
+    let mut manifest = serde_json::to_vec_pretty(&merged).map_err(|e| e.to_string())?;
+    manifest.push(b'\n');
+    crate::output::write_set(out, &[("sweep.json", manifest), ("ranking.csv", ranking_text.into_bytes())], &[(tmp, "points.csv")])?;
     Ok((rows, feasible))
 }
