@@ -76,12 +76,13 @@ pub struct CaseResult {
     pub steps: u64,
 }
 
-/// Number of steps of a leg and the length of its last step.
+/// Number of steps of a leg and the length of its last step. A leg always takes at least
+/// one step (a leg shorter than the step takes one of its own length).
 pub fn steps_of(duration: f64, dt: f64) -> (u64, f64) {
     let n = duration / dt;
     let whole = n.round();
     // Durations within rounding of a whole number of steps take exactly that many.
-    if (n - whole).abs() <= 1e-9 * n.max(1.0) {
+    if whole >= 1.0 && (n - whole).abs() <= 1e-9 * n {
         (whole as u64, dt)
     } else {
         let k = n.ceil() as u64;

@@ -80,6 +80,24 @@ impl LegData {
     }
 }
 
+/// The most Euler steps one mission may take: far beyond any preliminary-design need, and a
+/// run stays within minutes per case.
+pub const MAX_MISSION_STEPS: f64 = 1e9;
+
+/// E0477 when `m` at step `dt` would take more than [`MAX_MISSION_STEPS`] steps (or an
+/// uncountable number), reported at `at` (where the study or sweep names the mission).
+pub fn check_step_count(m: &MissionData, dt: f64, at: Span, diags: &mut Vec<Diagnostic>) {
+    let steps: f64 = m.legs.iter().map(|l| (l.duration / dt).ceil().max(1.0)).sum();
+    if !(steps <= MAX_MISSION_STEPS) {
+        diags.push(
+            Diagnostic::error("E0477", format!("mission `{}` would take {steps:.3e} steps of {dt} s", m.name))
+                .at(at)
+                .label(format!("at most {MAX_MISSION_STEPS:.0e} steps per mission"))
+                .hint("use a longer integrator step, or shorter legs"),
+        );
+    }
+}
+
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct MissionData {
     pub name: String,
@@ -1302,7 +1320,12 @@ pub fn check(world: &World, which: Option<&str>) -> (Option<Study>, Vec<Diagnost
         let mut mission_idx = Vec::new();
         for m in &run.missions {
             match missions.iter().position(|x| x.name == m.name) {
-                Some(i) => mission_idx.push(i),
+                Some(i) => {
+                    if let Some(dt) = step.filter(|s| *s > 0.0) {
+                        check_step_count(&missions[i], dt, m.span, &mut diags);
+                    }
+                    mission_idx.push(i)
+                }
                 None if world.mission(&m.name).is_some() => {} // it had errors, reported above
                 None => {
                     let names: Vec<String> = world.missions.iter().map(|p| p.item.name.name.clone()).collect();

@@ -279,6 +279,9 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
             Some(md) => {
                 let mut tmp = Vec::new();
                 if let Some(x) = study::mission(&md.item, &mut tmp) {
+                    if let Some(dt) = step {
+                        study::check_step_count(&x, dt, m.span, &mut diags);
+                    }
                     missions.push(x);
                 }
             }
