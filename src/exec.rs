@@ -85,7 +85,8 @@ pub fn steps_of(duration: f64, dt: f64) -> (u64, f64) {
     if whole >= 1.0 && (n - whole).abs() <= 1e-9 * n {
         (whole as u64, dt)
     } else {
-        let k = n.ceil() as u64;
+        // At least one step, even when duration / dt underflows to 0.
+        let k = (n.ceil() as u64).max(1);
         (k, duration - (k - 1) as f64 * dt)
     }
 }

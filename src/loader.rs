@@ -265,11 +265,14 @@ pub fn read_source(path: &Path) -> Result<String, String> {
     if meta.is_dir() {
         return Err("it is a directory, not a file".into());
     }
+    if !meta.is_file() {
+        // A device, a pipe or a socket: reading it could block or never end.
+        return Err("it is not a regular file (a device or a pipe?)".into());
+    }
     if meta.len() > syntax_limit() as u64 {
         return Err(format!("the file is {} bytes, more than the {} bytes rdaa accepts", meta.len(), syntax_limit()));
     }
-    // Read at most one byte past the limit: a device or a FIFO reports length 0 and could
-    // otherwise be read forever (`/dev/zero`).
+    // Read at most one byte past the limit: the file may grow after `metadata`.
     let mut bytes = Vec::new();
     let file = std::fs::File::open(path).map_err(|e| io_reason(&e))?;
     std::io::Read::read_to_end(&mut std::io::Read::take(file, syntax_limit() as u64 + 1), &mut bytes).map_err(|e| io_reason(&e))?;

@@ -258,6 +258,7 @@ pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], written: &[(PathBuf, &st
             let bak = dir.join(format!(".{}.bak-{pid}", target.file_name().unwrap().to_string_lossy()));
             let _ = std::fs::remove_file(&bak);
             if let Err(e) = std::fs::hard_link(target, &bak).or_else(|_| std::fs::copy(target, &bak).map(|_| ())) {
+                let _ = std::fs::remove_file(&bak);
                 failure = Some(format!("cannot keep the previous {} while writing: {}", target.display(), io(&e)));
                 break;
             }
@@ -269,18 +270,23 @@ pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], written: &[(PathBuf, &st
         }
         placed.push(target.clone());
     }
-    if let Some(msg) = failure {
+    if let Some(mut msg) = failure {
+        // Backups whose restore failed are the only copy of the previous content: kept.
+        let mut kept: Vec<&PathBuf> = Vec::new();
         for target in &placed {
             match backups.iter().find(|(_, t)| t == target) {
                 Some((bak, _)) => {
-                    let _ = std::fs::rename(bak, target);
+                    if std::fs::rename(bak, target).is_err() {
+                        msg.push_str(&format!("; the previous {} is kept as {}", target.display(), bak.display()));
+                        kept.push(bak);
+                    }
                 }
                 None => {
                     let _ = std::fs::remove_file(target);
                 }
             }
         }
-        remove_all(&mut backups.iter().map(|b| &b.0));
+        remove_all(&mut backups.iter().map(|b| &b.0).filter(|b| !kept.contains(b)));
         remove_all(&mut temps.iter().map(|t| &t.0));
         return Err(msg);
     }
@@ -305,7 +311,8 @@ fn remove_stale(dir: &Path, names: &[&str], pid: u32) {
         for name in names {
             for kind in [".tmp-", ".bak-"] {
                 let Some(owner) = n.strip_prefix(&format!(".{name}{kind}")) else { continue };
-                if let Ok(p) = owner.parse::<u32>() {
+                // Exactly the names this function makes: a pid in plain decimal.
+                if let Ok(p) = owner.parse::<u32>().map_err(|_| ()).and_then(|p| if p.to_string() == owner { Ok(p) } else { Err(()) }) {
                     if p != pid && !proc.join(owner).exists() {
                         let _ = std::fs::remove_file(e.path());
                     }
@@ -407,10 +414,18 @@ mod tests {
         }
         let d = tempfile::tempdir().unwrap();
         // No process has pid 4294967295; pid 1 always runs.
-        for n in [".a.csv.tmp-4294967295", ".a.csv.bak-4294967295", ".a.csv.tmp-1", ".other.tmp-4294967295"] {
+        // Names this code never makes (`+123`, `0123`) are not ours either.
+        for n in [
+            ".a.csv.tmp-4294967295",
+            ".a.csv.bak-4294967295",
+            ".a.csv.tmp-1",
+            ".a.csv.tmp-+4294967295",
+            ".a.csv.tmp-04294967295",
+            ".other.tmp-4294967295",
+        ] {
             std::fs::write(d.path().join(n), "x").unwrap();
         }
         write_atomically(d.path(), &[("a.csv", b"a".to_vec())]).unwrap();
-        assert_eq!(names(d.path()), [".a.csv.tmp-1", ".other.tmp-4294967295", "a.csv"]);
+        assert_eq!(names(d.path()), [".a.csv.tmp-+4294967295", ".a.csv.tmp-04294967295", ".a.csv.tmp-1", ".other.tmp-4294967295", "a.csv"]);
     }
 }

@@ -313,11 +313,19 @@ fn modules_that_use_each_other_or_themselves_load_once() {
 }
 
 #[test]
-fn a_device_is_not_read_forever() {
+fn a_device_or_a_pipe_is_refused_not_read_forever() {
     if !Path::new("/dev/zero").exists() {
         return;
     }
     let o = rdaa(&["check", "/dev/zero"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains("more than the 8388608 bytes"), "{}", text(&o));
+    assert!(text(&o).contains("not a regular file"), "{}", text(&o));
+    // A named pipe with no writer would block the open itself: refused before opening.
+    let d = tempfile::tempdir().unwrap();
+    let fifo = d.path().join("study.rdaa");
+    if Command::new("mkfifo").arg(&fifo).status().is_ok_and(|s| s.success()) {
+        let o = rdaa(&["check", fifo.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(text(&o).contains("not a regular file"), "{}", text(&o));
+    }
 }

@@ -275,10 +275,12 @@ fn ctrl_c_leaves_a_resumable_result() {
     let whole = tempfile::tempdir().unwrap();
     assert!(rdaa(&["sweep", file, "-q", "--limit", "1500", "--out", whole.path().to_str().unwrap()]).status.success());
     let d = tempfile::tempdir().unwrap();
-    // A ranking left by some earlier run must not sit next to the new partial points.
-    std::fs::write(d.path().join("ranking.csv"), "stale\n").unwrap();
+    // An earlier, complete run in the folder: its ranking must not sit next to the new
+    // partial points once --force starts over.
+    assert!(rdaa(&["sweep", file, "-q", "--limit", "20", "--out", d.path().to_str().unwrap()]).status.success());
+    assert!(d.path().join("ranking.csv").exists());
     let child = Command::new(env!("CARGO_BIN_EXE_rdaa"))
-        .args(["sweep", file, "-q", "--limit", "1500", "--out", d.path().to_str().unwrap()])
+        .args(["sweep", file, "-q", "--limit", "1500", "--force", "--out", d.path().to_str().unwrap()])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -365,4 +367,16 @@ fn ranking_ties_at_zero_go_to_the_lower_point() {
     assert_eq!(feasible, 3);
     let ranking = String::from_utf8(read(d.path().join("ranking.csv"))).unwrap();
     assert_eq!(ranking, "rank,point,cost,feasible,violated\n1,1,0,1,\n2,2,-0,1,\n");
+}
+
+#[test]
+fn force_replaces_points_by_rename_so_a_hard_linked_copy_keeps_its_content() {
+    let f = tempfile::tempdir().unwrap();
+    assert!(sweep("grid", f.path(), &["--limit", "5"]).status.success());
+    let copy = f.path().join("copy.csv");
+    std::fs::hard_link(f.path().join("points.csv"), &copy).unwrap();
+    let before = read(copy.clone());
+    assert!(sweep("grid", f.path(), &["--limit", "7", "--force"]).status.success());
+    assert_eq!(read(copy), before, "the hard-linked copy is untouched");
+    assert_eq!(String::from_utf8(read(f.path().join("points.csv"))).unwrap().lines().count(), 8);
 }

@@ -200,23 +200,35 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
             return Err(format!("{} already exists; use --resume to continue it or --force to start over", points_path.display()));
         }
     }
-    if !append {
-        // A fresh start: a ranking left by an earlier run would otherwise sit next to the
-        // new, still partial points.csv.
+    let mut file = if append {
+        write_json_atomic(&dir.join("sweep.json"), &manifest)?;
+        std::fs::OpenOptions::new().append(true).open(&points_path).map_err(|e| e.to_string())?
+    } else {
+        // A fresh start: the header and the manifest replace the old files as one set (by
+        // rename, so another hard link to the old points.csv keeps its content), and only
+        // then does anything else change.
+        let ours = read_manifest(dir).is_ok();
+        let tmp = crate::output::temp_name(dir, "points.csv");
+        let header = (|| -> std::io::Result<()> {
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(head.as_bytes())?;
+            f.sync_all()
+        })();
+        if let Err(e) = header {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(format!("cannot write {}: {}", tmp.display(), crate::loader::io_reason(&e)));
+        }
+        let mut json = serde_json::to_vec_pretty(&manifest).map_err(|e| e.to_string())?;
+        json.push(b'\n');
+        crate::output::write_set(dir, &[("sweep.json", json)], &[(tmp, "points.csv")])?;
+        // A ranking of an earlier run in this folder (it has our manifest) would otherwise
+        // sit next to the new, still partial points.csv.
         let ranking = dir.join("ranking.csv");
-        if ranking.is_file() {
+        if ours && ranking.is_file() {
             std::fs::remove_file(&ranking)
                 .map_err(|e| format!("cannot remove the old {}: {}", ranking.display(), crate::loader::io_reason(&e)))?;
         }
-    }
-    write_json_atomic(&dir.join("sweep.json"), &manifest)?;
-    let mut file = if append {
         std::fs::OpenOptions::new().append(true).open(&points_path).map_err(|e| e.to_string())?
-    } else {
-        let mut f = std::fs::File::create(&points_path)
-            .map_err(|e| format!("cannot write {}: {}", points_path.display(), crate::loader::io_reason(&e)))?;
-        f.write_all(head.as_bytes()).map_err(|e| e.to_string())?;
-        f
     };
     let resumed_from = start + done;
     let t0 = Instant::now();
