@@ -102,12 +102,17 @@ pub fn load_table(name: &str, text: &str) -> Result<Table, String> {
             if unit.dim != Dim::base(0) {
                 return Err(format!("column `altitude` must be a length, found {}", unit.dim));
             }
+            if alt_col.is_some() {
+                return Err(format!("column {} is a second `altitude` column", i + 1));
+            }
             alt_col = Some(i);
             cols.push((None, unit.scale, unit.offset));
             continue;
         }
         match quantity_index(qname) {
-            Some(q) if q != 5 => {
+            Some(q) => {
+                // The speed of sound is recomputed from the temperature, but a column for it
+                // must still be a speed: a wrong unit is a wrong table.
                 if unit.dim != quantity_dim(q) {
                     return Err(format!(
                         "column `{qname}` must have dimension {}, its unit `{unit_text}` is {}",
@@ -115,9 +120,12 @@ pub fn load_table(name: &str, text: &str) -> Result<Table, String> {
                         unit.dim
                     ));
                 }
-                cols.push((Some(q), unit.scale, unit.offset));
+                if cols.iter().any(|c| c.0 == Some(q)) {
+                    return Err(format!("column {} (`{qname}`) is a second column for {}", i + 1, QUANTITIES[q].0));
+                }
+                cols.push(if q == 5 { (None, f64::NAN, 0.0) } else { (Some(q), unit.scale, unit.offset) });
             }
-            _ => cols.push((None, f64::NAN, 0.0)),
+            None => cols.push((None, f64::NAN, 0.0)),
         }
     }
     let alt_col = alt_col.ok_or("the table has no `altitude [m]` column")?;
@@ -209,5 +217,17 @@ mod tests {
         assert!((s[5] - 340.294).abs() < 1e-2);
         let t11 = isa1976(11_019.0);
         assert!((t11[0] - 216.65).abs() < 0.01);
+    }
+
+    #[test]
+    fn tables_refuse_two_columns_for_one_quantity_and_a_speed_that_is_not_a_speed() {
+        let ok = "altitude [m],T [K],a [m/s]\n0,288.15,340\n1000,281.65,336\n";
+        assert!(load_table("t", ok).is_ok());
+        let twice = "altitude [m],T [K],temperature [degC]\n0,288.15,15\n1000,281.65,8.5\n";
+        assert!(load_table("t", twice).unwrap_err().contains("second column for temperature"), "{:?}", load_table("t", twice).err());
+        let speed = "altitude [m],T [K],a [s]\n0,288.15,340\n1000,281.65,336\n";
+        assert!(load_table("t", speed).unwrap_err().contains("must have dimension"));
+        let alt = "altitude [m],altitude [ft],T [K]\n0,0,288.15\n1000,3281,281.65\n";
+        assert!(load_table("t", alt).unwrap_err().contains("second `altitude`"));
     }
 }

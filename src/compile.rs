@@ -291,6 +291,14 @@ impl Builder {
             ExprKind::Path(parts) => self.lookup(parts, scope, e.span),
             ExprKind::Call { callee, args } => self.call(callee, args, scope, e.span),
             ExprKind::Unary(op, a) => {
+                // `-5 degC` is the temperature -5 degC, not -(278.15 K): the sign belongs to
+                // the number before the offset is added.
+                if let (UnOp::Neg, ExprKind::Number { value, unit: Some(u), .. }) = (op, &a.kind) {
+                    let un = self.unit(u)?;
+                    if un.offset != 0.0 {
+                        return Some(Val::constant(Ty::Num(un.dim), -value * un.scale + un.offset));
+                    }
+                }
                 let v = self.expr(a, scope)?;
                 match op {
                     UnOp::Neg => {
@@ -715,6 +723,19 @@ fn unify(a: &Ty, b: &Ty) -> Option<Ty> {
 }
 
 /// Whether a value of type `t` may be used where dimension `want` is declared.
+/// E0332 when a plain `0` is declared in an offset unit: `state T: degC = 0` would start at
+/// 0 K (-273.15 degC), since a declared unit checks the dimension and converts nothing.
+pub fn plain_zero_in_offset_unit(b: &mut Builder, ty: &Ty, unit: &crate::units::Unit, value: Span, declared: Span) {
+    if *ty == Ty::Zero && unit.offset != 0.0 {
+        b.error(
+            Diagnostic::error("E0332", "a plain `0` here is absolute zero, not zero degrees")
+                .at(value)
+                .note(declared, "declared in a unit with an offset")
+                .hint("write the value with its unit, e.g. `0 degC`; a declared unit checks the dimension and converts nothing"),
+        );
+    }
+}
+
 pub fn fits(t: &Ty, want: &Dim) -> bool {
     match t {
         Ty::Zero => true,

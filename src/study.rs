@@ -282,7 +282,10 @@ pub fn resolve_geometry(world: &World, name: &ast::Ident, overrides: &[ast::Para
     let mut params: Vec<ast::Param> = Vec::new();
     let mut put = |p: &ast::Param, must_exist: bool, diags: &mut Vec<Diagnostic>| {
         if let Some(slot) = params.iter_mut().find(|x| x.name.name == p.name.name) {
-            *slot = p.clone();
+            // A replacement without a unit of its own keeps the declared one, so its value is
+            // checked against the dimension the parent promised.
+            let unit = if p.unit.is_none() { slot.unit.clone() } else { p.unit.clone() };
+            *slot = ast::Param { unit, ..p.clone() };
         } else if must_exist {
             diags.push(
                 Diagnostic::error("E0412", format!("geometry `{}` has no parameter `{}` to override", name.name, p.name.name))
@@ -330,6 +333,7 @@ pub fn compile_geometry(b: &mut Builder, g: &GeometryDef, scope: &Scope, design_
         let mut v = v;
         if let Some(u) = &p.unit {
             if let Some(unit) = b.unit(u) {
+                crate::compile::plain_zero_in_offset_unit(b, &v.ty, &unit, p.value.span, u.span);
                 if !fits(&v.ty, &unit.dim) {
                     b.error(
                         Diagnostic::error(
@@ -440,6 +444,7 @@ pub fn inline_model_with(
                                 ok = false;
                                 break 'member;
                             };
+                            crate::compile::plain_zero_in_offset_unit(b, &v.ty, &u, def.span, unit.span);
                             if !fits(&v.ty, &u.dim) {
                                 b.error(
                                     Diagnostic::error(
@@ -484,6 +489,7 @@ pub fn inline_model_with(
                     let mut v = v;
                     if let Some(u) = unit {
                         if let Some(un) = b.unit(u) {
+                            crate::compile::plain_zero_in_offset_unit(b, &v.ty, &un, value.span, u.span);
                             if !fits(&v.ty, &un.dim) {
                                 b.error(
                                     Diagnostic::error(
@@ -763,6 +769,7 @@ pub fn compile_pipeline(
             let mut init_scope = Scope { locals: HashMap::new(), ..scope.clone() };
             init_scope.poisoned.remove(&name.name);
             let Some(iv) = b.expr(init, &init_scope) else { continue };
+            crate::compile::plain_zero_in_offset_unit(&mut b, &iv.ty, &u, init.span, unit.span);
             if !fits(&iv.ty, &u.dim) {
                 b.error(
                     Diagnostic::error("E0440", format!("state `{}` is declared {} but starts at {}", name.name, u.dim, show_ty(&iv.ty)))
@@ -891,6 +898,7 @@ pub fn compile_pipeline(
                 let Some(mut v) = b.expr(value, &scope) else { continue };
                 if let Some(u) = unit {
                     if let Some(un) = b.unit(u) {
+                        crate::compile::plain_zero_in_offset_unit(&mut b, &v.ty, &un, value.span, u.span);
                         if !fits(&v.ty, &un.dim) {
                             b.error(
                                 Diagnostic::error(

@@ -57,7 +57,9 @@ impl Ratio {
     pub fn from_f64(x: f64) -> Option<Ratio> {
         for den in 1..=12i64 {
             let n = x * den as f64;
-            if n.is_finite() && (n - n.round()).abs() < 1e-9 && n.abs() < 1e6 {
+            // Within rounding of a whole numerator; a numerator of 0 only for x = 0 exactly
+            // (else a tiny exponent like 1e-10 would read as 0 and drop the dimension).
+            if n.is_finite() && (n - n.round()).abs() < 1e-9 && n.abs() < 1e6 && (n.round() != 0.0 || x == 0.0) {
                 return Ratio::new(n.round() as i64, den);
             }
         }
