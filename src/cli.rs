@@ -338,12 +338,14 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
     // Sweeps are checked too (their levels, records, cost and constraints).
     let mut sweep_diags = Vec::new();
     let mut sweep_points = Vec::new();
+    let mut sweep_departures = Vec::new();
     for sw in &world.sweeps {
         let (plan, ds) = crate::sweep::plan(&world, Some(&sw.item.name.name));
         // The study-level checks already passed, so whatever `plan` reports is the sweep's.
         sweep_diags.extend(ds);
         if let Some(p) = plan {
             sweep_points.push((p.name.clone(), p.points));
+            sweep_departures.extend(p.departures);
         }
     }
     if !sweep_diags.is_empty() {
@@ -352,10 +354,17 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
             return EXIT_STUDY;
         }
     }
-    let deps: Vec<study_dep::Dep> = match &st {
-        Some(s) => s.departures.iter().map(|(d, _)| study_dep::from(&world, d)).collect(),
-        None => study::all_departures(&world).iter().map(|d| study_dep::from(&world, d)).collect(),
+    let mut all: Vec<crate::compile::Departure> = match &st {
+        Some(s) => s.departures.iter().map(|(d, _)| d.clone()).collect(),
+        None => study::all_departures(&world),
     };
+    for d in sweep_departures {
+        if !all.iter().any(|x| x.span == d.span) {
+            all.push(d);
+        }
+    }
+    all.sort_by_key(|d| (d.span.file, d.span.start));
+    let deps: Vec<study_dep::Dep> = all.iter().map(|d| study_dep::from(&world, d)).collect();
     let mut out = String::new();
     match &st {
         Some(s) => out.push_str(&format!(
@@ -732,7 +741,7 @@ fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
                 return if world.root_file.is_none() { EXIT_IO } else { EXIT_STUDY };
             }
             let mut ds = Vec::new();
-            let missions: Vec<_> = world.missions.iter().filter_map(|m| study::mission(&m.item, &mut ds)).collect();
+            let missions: Vec<_> = world.missions.iter().filter_map(|m| study::mission(&m.item, &mut ds, &mut Vec::new())).collect();
             if !ds.is_empty() {
                 print_diags(&world, &ds);
                 return EXIT_STUDY;

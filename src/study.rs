@@ -132,7 +132,8 @@ fn const_expr(b: &mut Builder, e: &Expr, want: Dim, what: &str) -> Option<f64> {
 }
 
 /// Evaluates a mission's waypoints into legs with their derived quantities.
-pub fn mission(m: &ast::Mission, diags: &mut Vec<Diagnostic>) -> Option<MissionData> {
+/// Checks and derives a mission; its dimension departures (if any) go to `departures`.
+pub fn mission(m: &ast::Mission, diags: &mut Vec<Diagnostic>, departures: &mut Vec<Departure>) -> Option<MissionData> {
     let mut b = Builder::default();
     let length = Dim::base(0);
     let time = Dim::base(2);
@@ -222,6 +223,7 @@ pub fn mission(m: &ast::Mission, diags: &mut Vec<Diagnostic>) -> Option<MissionD
     }
     let ok = b.diags.is_empty();
     diags.append(&mut b.diags);
+    departures.append(&mut b.departures);
     ok.then(|| MissionData { name: m.name.name.clone(), title: m.title.as_ref().map(|t| t.value.clone()).unwrap_or_default(), legs })
 }
 
@@ -1247,9 +1249,11 @@ pub fn check(world: &World, which: Option<&str>) -> (Option<Study>, Vec<Diagnost
     }
     let mut missions = Vec::new();
     for m in &world.missions {
-        if let Some(md) = mission(&m.item, &mut diags) {
+        let mut deps = Vec::new();
+        if let Some(md) = mission(&m.item, &mut diags, &mut deps) {
             missions.push(md);
         }
+        note_deps(deps, &mut departures);
     }
     // Geometries on their own.
     for g in &world.geometries {
@@ -1261,6 +1265,7 @@ pub fn check(world: &World, which: Option<&str>) -> (Option<Study>, Vec<Diagnost
             }
             compile_geometry(&mut b, &def, &sc, &[]);
             diags.extend(b.diags);
+            note_deps(b.departures, &mut departures);
         }
     }
     let study = match (which, world.studies.len()) {
@@ -1305,6 +1310,7 @@ pub fn check(world: &World, which: Option<&str>) -> (Option<Study>, Vec<Diagnost
         }
     }
     diags.append(&mut b.diags);
+    note_deps(std::mem::take(&mut b.departures), &mut departures);
     let mut programs: Vec<Program> = Vec::new();
     let mut cases = Vec::new();
     let mut graphs: Vec<PipelineGraph> = Vec::new();
@@ -1404,17 +1410,36 @@ pub fn check(world: &World, which: Option<&str>) -> (Option<Study>, Vec<Diagnost
     (Some(st), diags)
 }
 
-/// Every departure in the world's models (for `rdaa check --departures` without a study).
+/// Every departure in the world's models, missions and geometries (for `rdaa check
+/// --departures` without a study; sweeps add their own).
 pub fn all_departures(world: &World) -> Vec<Departure> {
-    let mut out: Vec<Departure> = Vec::new();
+    let mut found: Vec<Departure> = Vec::new();
+    let mut ignored = Vec::new();
     for m in world.models.values() {
-        let (b, _) = check_model(&m.item, Vec::new());
-        for d in b.departures {
-            if !out.iter().any(|x| x.span == d.span) {
-                out.push(d);
+        found.extend(check_model(&m.item, Vec::new()).0.departures);
+    }
+    for m in &world.missions {
+        mission(&m.item, &mut ignored, &mut found);
+    }
+    let atms = atmospheres(world, &mut ignored);
+    for g in &world.geometries {
+        if let Some(def) = resolve_geometry(world, &g.item.name, &[], &mut ignored) {
+            let mut b = Builder::new(atms.clone());
+            let mut sc = Scope::default();
+            for (i, a) in world.atmospheres.iter().enumerate() {
+                sc.atmospheres.insert(a.item.name.name.clone(), i);
             }
+            compile_geometry(&mut b, &def, &sc, &[]);
+            found.extend(b.departures);
         }
     }
+    let mut out: Vec<Departure> = Vec::new();
+    for d in found {
+        if !out.iter().any(|x| x.span == d.span) {
+            out.push(d);
+        }
+    }
+    out.sort_by_key(|d| (d.span.file, d.span.start));
     out
 }
 

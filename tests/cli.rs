@@ -329,3 +329,37 @@ fn a_device_or_a_pipe_is_refused_not_read_forever() {
         assert!(text(&o).contains("not a regular file"), "{}", text(&o));
     }
 }
+
+#[test]
+fn departures_outside_models_are_listed_too() {
+    // A departure in a mission, in a geometry, in a pipeline `let` and in a sweep record: all
+    // four are the file's deliberate departures, so `check --departures` lists each.
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("s.rdaa");
+    std::fs::write(
+        &f,
+        r#"mission m { start (0 m, 0 m) hover "h" for ((10 m) as s because "ten metres of hover, as printed") }
+geometry g { mass = 1 kg, area = (2 m) as m^2 because "a printed length used as an area" }
+pipeline p {
+  state e: J = 0 J
+  let burn = (geometry.mass) as W because "mass read as power"
+  rate e = burn
+  output E = end(e) [J]
+}
+sweep sw {
+  integrator euler step 1 s
+  run p on g over m
+  vary mass = [1 kg, 2 kg]
+  record E_kg = (m.E) as kg because "energy recorded as mass" in kg
+  cost m.E in J
+}
+"#,
+    )
+    .unwrap();
+    let o = rdaa(&["check", f.to_str().unwrap(), "--departures"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    for reason in ["ten metres of hover", "a printed length used as an area", "mass read as power", "energy recorded as mass"] {
+        assert!(text(&o).contains(reason), "`{reason}` listed:\n{}", text(&o));
+    }
+    assert!(text(&o).contains("4 dimension departures"), "{}", text(&o));
+}

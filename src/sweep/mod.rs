@@ -10,7 +10,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use crate::compile::{fits, show_ty, Builder, Operand, Scope, Ty, Val, Var};
+use crate::compile::{fits, show_ty, Builder, Departure, Operand, Scope, Ty, Val, Var};
 use crate::diag::Diagnostic;
 use crate::loader::World;
 use crate::study::{self, MissionData, Program};
@@ -76,6 +76,8 @@ pub struct SweepPlan {
     /// A hash of everything that determines the results, to refuse resuming or merging
     /// results of a different sweep.
     pub fingerprint: u64,
+    /// The dimension departures the sweep uses (its pipeline, missions, levels, records).
+    pub departures: Vec<Departure>,
 }
 
 fn fnv(bytes: &[u8], mut h: u64) -> u64 {
@@ -208,6 +210,7 @@ fn const_num(b: &mut Builder, e: &Expr, scope: &Scope) -> Option<(f64, Ty)> {
 /// Checks and plans the sweep named `which` (or the only one).
 pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagnostic>) {
     let mut diags = Vec::new();
+    let mut departures: Vec<Departure> = Vec::new();
     let sw =
         match (which, world.sweeps.len()) {
             (_, 0) => {
@@ -278,7 +281,7 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
         match world.mission(&m.name) {
             Some(md) => {
                 let mut tmp = Vec::new();
-                if let Some(x) = study::mission(&md.item, &mut tmp) {
+                if let Some(x) = study::mission(&md.item, &mut tmp, &mut departures) {
                     if let Some(dt) = step {
                         study::check_step_count(&x, dt, m.span, &mut diags);
                     }
@@ -452,12 +455,14 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
         }
     };
     diags.append(&mut b.diags);
+    departures.append(&mut b.departures);
     if diags.iter().any(|d| d.severity == crate::diag::Severity::Error) {
         return (None, diags);
     }
     let names: Vec<String> = vary.iter().map(|v| v.name.clone()).collect();
     let compiled = study::compile_pipeline(world, &pipe.item, &geo, &atms, &names);
     diags.extend(compiled.diags);
+    departures.extend(compiled.departures);
     let Some(program) = compiled.program else { return (None, diags) };
 
     // The post program: geometry from the varied values, then records, cost, constraints.
@@ -560,6 +565,7 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
         taken.push(&r.name.name);
     }
     diags.append(&mut post.diags);
+    departures.append(&mut post.departures);
     let Some(cost) = cost else { return (None, diags) };
     if diags.iter().any(|d| d.severity == crate::diag::Severity::Error) {
         return (None, diags);
@@ -601,6 +607,15 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
         constraints,
         rank,
         fingerprint: fp,
+        departures: {
+            let mut unique: Vec<Departure> = Vec::new();
+            for d in departures {
+                if !unique.iter().any(|x| x.span == d.span) {
+                    unique.push(d);
+                }
+            }
+            unique
+        },
     };
     (Some(plan), diags)
 }
