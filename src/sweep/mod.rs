@@ -169,6 +169,28 @@ fn level_at(v: &VarySpec, u: f64) -> f64 {
     }
 }
 
+/// Whether a unit is written anywhere in `e` (a literal's or a departure's).
+fn writes_a_unit(e: &Expr) -> bool {
+    match &e.kind {
+        ExprKind::Number { unit, .. } => unit.is_some(),
+        ExprKind::Bool(_) | ExprKind::Path(_) => false,
+        ExprKind::Call { args, .. } => args.iter().any(writes_a_unit),
+        ExprKind::Unary(_, a) => writes_a_unit(a),
+        ExprKind::Binary(_, a, b) => writes_a_unit(a) || writes_a_unit(b),
+        ExprKind::If(c, t, f) => writes_a_unit(c) || writes_a_unit(t) || writes_a_unit(f),
+        ExprKind::Departure { .. } => true,
+    }
+}
+
+/// A number literal with an offset unit (`5 degC`), possibly negated.
+fn is_offset_literal(b: &mut Builder, e: &Expr) -> bool {
+    match &e.kind {
+        ExprKind::Number { unit: Some(u), .. } => b.unit(u).is_some_and(|un| un.offset != 0.0),
+        ExprKind::Unary(ast::UnOp::Neg, x) => is_offset_literal(b, x),
+        _ => false,
+    }
+}
+
 /// A number literal without a unit, possibly negated.
 fn is_plain_number(e: &Expr) -> bool {
     match &e.kind {
@@ -354,6 +376,26 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
         let check_dim = |b: &mut Builder, x: (f64, Ty), e: &Expr, difference: bool| -> Option<f64> {
             if let (true, Some((un, _))) = (is_plain_number(e), disp.as_ref()) {
                 return Some(if difference { x.0 * un.scale } else { x.0 * un.scale + un.offset });
+            }
+            if difference && is_offset_literal(b, e) {
+                b.error(
+                    Diagnostic::error("E0612", "a range step is a difference, and `degC`/`degF` are absolute temperatures")
+                        .at(e.span)
+                        .hint("write the step in K (`5 K`), or as a plain number read in the display unit"),
+                );
+                return None;
+            }
+            // A computed level with no unit written is ambiguous when the display unit is a
+            // scaled dimensionless one (`deg`, `%`): `2*10` would be read in SI, not in it.
+            if let Some((un, shown)) = disp.as_ref() {
+                if dim == Dim::NONE && (un.scale != 1.0 || un.offset != 0.0) && !writes_a_unit(e) {
+                    b.error(
+                        Diagnostic::error("E0609", format!("this level has no unit, and it is not a plain number read in {shown}"))
+                            .at(e.span)
+                            .hint(format!("write it as a plain number (read in {shown}) or with its unit, e.g. `20 {shown}`")),
+                    );
+                    return None;
+                }
             }
             if fits(&x.1, &dim) {
                 Some(x.0)
