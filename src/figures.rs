@@ -39,18 +39,21 @@ pub fn hover_analysis(dir: &Path, search: &SearchPath) -> Result<Vec<PathBuf>, S
     let mut scratch = Vec::new();
     let rpm_per_volt = 2.0 * std::f64::consts::PI / 60.0;
     let sp = speed.eval(&[960.0 * rpm_per_volt, 12.6, 0.3, 339.377285450868], &mut scratch);
-    let omega = sp[speed.output("omega").unwrap()];
-    let col = |n: &str| rel.output(n).unwrap();
+    // The modules come from the search path, which the user controls: a module without the
+    // outputs this figure needs is an error, not a crash.
+    let missing = |m: &str, n: &str| format!("model `{m}` (on the search path) has no output `{n}`, which `plot hover` needs");
+    let omega = sp[speed.output("omega").ok_or_else(|| missing("thesis.rotor_speed", "omega"))?];
+    let col = |n: &str| rel.output(n).ok_or_else(|| missing("thesis.hover_relations", n));
     let (dl, pl, ct, cp, cp1, cp115, fm, fm1, fm115) = (
-        col("disk_loading"),
-        col("power_loading"),
-        col("C_T"),
-        col("C_P"),
-        col("C_P_k1"),
-        col("C_P_k115"),
-        col("FM_simple"),
-        col("FM_k1"),
-        col("FM_k115"),
+        col("disk_loading")?,
+        col("power_loading")?,
+        col("C_T")?,
+        col("C_P")?,
+        col("C_P_k1")?,
+        col("C_P_k115")?,
+        col("FM_simple")?,
+        col("FM_k1")?,
+        col("FM_k115")?,
     );
     let rows: Vec<Vec<f64>> = (0..=800).map(|i| rel.eval(&[0.3, i as f64 * 0.0625, 1.2163894, omega, 4.0, 0.08], &mut scratch)).collect();
     let pts = |x: usize, y: usize, ys: f64| rows.iter().map(|r| (r[x], r[y] * ys)).collect::<Vec<_>>();
@@ -219,7 +222,7 @@ pub fn sweep_plots(results: &Path, dir: &Path, tops: &[usize], feasible_only: bo
     ranked.sort();
     // The drawn set (subsample + extremes + highlighted) must fit the plot's own budget, or
     // it would be subsampled twice.
-    let budget = (plot::MAX_BASE_LINES as u64).saturating_sub(2 * axes.len() as u64 + maxtop as u64).max(1000);
+    let budget = (plot::MAX_BASE_LINES as u64).saturating_sub((2 * axes.len() as u64).saturating_add(maxtop as u64)).max(1000);
     let every = total.div_ceil(budget).max(1);
     let keep_extreme: std::collections::HashSet<u64> = ext.iter().flat_map(|e| [e.1, e.3]).collect();
     let top_rows: std::collections::HashMap<u64, usize> = ranked.iter().enumerate().map(|(k, (_, r))| (*r, k)).collect();
@@ -329,14 +332,19 @@ pub fn optimize_plot(results: &Path, dir: &Path) -> Result<Vec<PathBuf>, String>
             m["units"][at].as_str().map(String::from)
         })
         .unwrap_or_default();
+    // The name goes into a file name: keep it to letters, digits, `_`, `-` and `.`.
     let name = manifest.as_ref().and_then(|m| m["sweep"].as_str().map(String::from)).unwrap_or_else(|| "optimize".into());
+    let name: String = name.chars().map(|c| if c.is_alphanumeric() || "_-.".contains(c) { c } else { '_' }).collect();
     let cost_of = |id: u64| rows.get(id as usize).map_or(f64::NAN, |r| r.1);
     let starts: Vec<(f64, f64)> =
         rows.iter().enumerate().filter(|(_, r)| r.0 == 0 && r.1.is_finite()).map(|(i, r)| (i as f64, r.1)).collect();
-    let count = rows.iter().map(|r| r.0).max().unwrap_or(0);
-    let mut searches: Vec<Vec<(f64, f64)>> = Vec::new();
-    for k in 1..=count {
-        let own: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].0 == k).collect();
+    // The searches that occur, in order (a trace names each by its number).
+    let mut by_search: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+    for (i, r) in rows.iter().enumerate().filter(|(_, r)| r.0 > 0) {
+        by_search.entry(r.0).or_default().push(i);
+    }
+    let mut searches: Vec<(usize, Vec<(f64, f64)>)> = Vec::new();
+    for (&k, own) in &by_search {
         let (Some(&first), Some(&last)) = (own.first(), own.last()) else { continue };
         let info = manifest.as_ref().map(|m| &m["searches"][k - 1]).filter(|v| v.is_object());
         let mut curve = Vec::new();
@@ -357,7 +365,7 @@ pub fn optimize_plot(results: &Path, dir: &Path) -> Result<Vec<PathBuf>, String>
             // Without the manifest: the best of the search's own evaluations so far.
             None => {
                 let mut best = f64::INFINITY;
-                for &i in &own {
+                for &i in own {
                     best = best.min(rows[i].1);
                     if best.is_finite() {
                         curve.push((i as f64, best));
@@ -365,17 +373,17 @@ pub fn optimize_plot(results: &Path, dir: &Path) -> Result<Vec<PathBuf>, String>
                 }
             }
         }
-        searches.push(curve);
+        searches.push((k, curve));
     }
     // The y axis spans the searches (their starts at the top), so that their progress is
     // visible; costlier starting designs fall off the top.
-    let lo = searches.iter().flatten().chain(&starts).map(|p| p.1).filter(|c| c.is_finite()).fold(f64::INFINITY, f64::min);
-    let hi = searches.iter().filter_map(|s| s.first().map(|p| p.1)).filter(|c| c.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+    let lo = searches.iter().flat_map(|s| &s.1).chain(&starts).map(|p| p.1).filter(|c| c.is_finite()).fold(f64::INFINITY, f64::min);
+    let hi = searches.iter().filter_map(|s| s.1.first().map(|p| p.1)).filter(|c| c.is_finite()).fold(f64::NEG_INFINITY, f64::max);
     let hi = if hi.is_finite() { hi } else { starts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max) };
     let y_range = (lo.is_finite() && hi > lo).then(|| (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)));
     let mut series = vec![Series { style: Style::Points, ..Series::new(format!("starting designs ({} feasible)", starts.len()), starts) }];
-    for (k, s) in searches.into_iter().enumerate() {
-        series.push(Series { width: 2.0, ..Series::new(format!("search {}", k + 1), s) });
+    for (k, s) in searches {
+        series.push(Series { width: 2.0, ..Series::new(format!("search {k}"), s) });
     }
     let chart = LineChart {
         title: format!("Optimization of {name}: best cost so far"),

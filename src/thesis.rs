@@ -206,10 +206,24 @@ pub fn compare(dir: &Path) -> Result<Report, String> {
     let missions = read_csv(&dir.join("missions.csv"))?;
     let tables: Tables = serde_json::from_str(TABLES_JSON).map_err(|e| format!("tables.json: {e}"))?;
     let errata: Errata = serde_json::from_str(ERRATA_JSON).map_err(|e| format!("errata.json: {e}"))?;
-    let leg_index: HashMap<(String, String, String, String), &HashMap<String, String>> =
-        legs.iter().map(|r| ((r["case"].clone(), r["geometry"].clone(), r["mission"].clone(), r["leg"].clone()), r)).collect();
-    let mission_index: HashMap<(String, String, String), &HashMap<String, String>> =
-        missions.iter().map(|r| ((r["case"].clone(), r["geometry"].clone(), r["mission"].clone()), r)).collect();
+    // The key columns must be there (a table saved with `;` as the separator has none).
+    let key = |r: &HashMap<String, String>, file: &str, cols: &[&str]| -> Result<Vec<String>, String> {
+        cols.iter()
+            .map(|c| {
+                r.get(*c).cloned().ok_or_else(|| format!("{file} has no `{c}` column; is it the output of `rdaa run studies/thesis.rdaa`?"))
+            })
+            .collect()
+    };
+    let mut leg_index: HashMap<(String, String, String, String), &HashMap<String, String>> = HashMap::new();
+    for r in &legs {
+        let k = key(r, "legs.csv", &["case", "geometry", "mission", "leg"])?;
+        leg_index.insert((k[0].clone(), k[1].clone(), k[2].clone(), k[3].clone()), r);
+    }
+    let mut mission_index: HashMap<(String, String, String), &HashMap<String, String>> = HashMap::new();
+    for r in &missions {
+        let k = key(r, "missions.csv", &["case", "geometry", "mission"])?;
+        mission_index.insert((k[0].clone(), k[1].clone(), k[2].clone()), r);
+    }
     let mut cells = Vec::new();
     let mut summaries = Vec::new();
     for (tid, t) in &tables.tables {

@@ -537,6 +537,9 @@ fn quarter_turns(x: f64) -> Option<(i64, f64)> {
     if !x.is_finite() {
         return None;
     }
+    // Whole turns first, exactly (fmod is exact): for huge x, x / 90 loses the quarter and
+    // the i64 cast below would saturate.
+    let x = x % 360.0;
     let n = (x / 90.0).round();
     let r = x - n * 90.0;
     Some(((n as i64).rem_euclid(4), std::f64::consts::PI / 180.0 * r))
@@ -621,6 +624,11 @@ mod tests {
         assert_eq!(cosd(90.0), 0.0);
         assert_eq!(cosd(-100.0), (std::f64::consts::PI / 180.0 * -10.0).sin());
         assert_eq!(un(Un::Atand, f64::INFINITY), 90.0);
+        // Huge arguments reduce by whole turns exactly: 1e21 = 280 and 1e300 = 0 (mod 360).
+        assert_eq!(sind(1e21), sind(280.0));
+        assert_eq!(sind(-1e21), sind(-280.0));
+        assert_eq!(cosd(1e300), cosd(1e300 % 360.0));
+        assert!((sind(1e17) - sind(1e17 % 360.0)).abs() < 1e-15);
     }
 
     #[test]

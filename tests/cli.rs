@@ -363,3 +363,45 @@ sweep sw {
     }
     assert!(text(&o).contains("4 dimension departures"), "{}", text(&o));
 }
+
+#[test]
+fn odd_result_files_give_errors_not_crashes_or_hangs() {
+    let d = tempfile::tempdir().unwrap();
+    let p = tempfile::tempdir().unwrap();
+    let dir = d.path().to_str().unwrap();
+    // Costs near the f64 limits (their span overflows) and a huge search number.
+    std::fs::write(
+        d.path().join("trace.csv"),
+        "evaluation,search,cost,feasible,violated\n0,0,-8.5e307,1,\n1,0,8.5e307,1,\n2,18446744073709551615,1,1,\n",
+    )
+    .unwrap();
+    let o = rdaa(&["plot", "optimize", dir, "--out", p.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    // A legs.csv saved with `;` as the separator.
+    std::fs::write(d.path().join("legs.csv"), "case;geometry;mission;leg\n1;2;3;4\n").unwrap();
+    std::fs::write(d.path().join("missions.csv"), "case;geometry;mission\n1;2;3\n").unwrap();
+    let o = rdaa(&["compare", dir]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("has no `case` column"), "{}", text(&o));
+}
+
+#[test]
+fn plot_hover_with_a_module_lacking_an_output_is_an_error() {
+    let d = tempfile::tempdir().unwrap();
+    let models = d.path().join("lib");
+    std::fs::create_dir_all(models.join("thesis")).unwrap();
+    // The inputs `plot hover` binds, but none of the outputs it draws.
+    std::fs::write(
+        models.join("thesis/hover_relations.rdaa"),
+        "model thesis.hover_relations {\n  in radius: m\n  in v_i: m/s\n  in rho: kg/m^3\n  in omega: 1/s\n  in blades: 1\n  in chord: m\n  out twice: m\n  twice = 2 * radius\n}\n",
+    )
+    .unwrap();
+    let out = d.path().join("plots");
+    let o = Command::new(env!("CARGO_BIN_EXE_rdaa"))
+        .args(["plot", "hover", "--models", models.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("has no output `disk_loading`"), "{}", text(&o));
+}

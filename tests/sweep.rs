@@ -380,3 +380,21 @@ fn force_replaces_points_by_rename_so_a_hard_linked_copy_keeps_its_content() {
     assert_eq!(read(copy), before, "the hard-linked copy is untouched");
     assert_eq!(String::from_utf8(read(f.path().join("points.csv"))).unwrap().lines().count(), 8);
 }
+
+#[test]
+fn merge_refuses_a_shard_whose_header_is_not_its_sweeps() {
+    let parts: Vec<tempfile::TempDir> = (0..2).map(|_| tempfile::tempdir().unwrap()).collect();
+    for (k, d) in parts.iter().enumerate() {
+        assert!(sweep("grid", d.path(), &["--shard", &format!("{}/2", k + 1)]).status.success());
+    }
+    let points = parts[1].path().join("points.csv");
+    let text0 = String::from_utf8(read(points.clone())).unwrap();
+    let (head, rest) = text0.split_once('\n').unwrap();
+    std::fs::write(&points, format!("{}\n{rest}", head.replace("cost", "price"))).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let p: Vec<&str> = parts.iter().map(|d| d.path().to_str().unwrap()).collect();
+    let o = rdaa(&["merge", "--out", out.path().to_str().unwrap(), p[0], p[1]]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("header is not the columns"), "{}", text(&o));
+    assert_eq!(std::fs::read_dir(out.path()).unwrap().count(), 0, "nothing written");
+}

@@ -106,12 +106,14 @@ pub(crate) fn sane_range(r: (f64, f64)) -> Option<(f64, f64)> {
         return None;
     }
     let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
-    if hi > lo {
-        Some((lo, hi))
+    let (lo, hi) = if hi > lo {
+        (lo, hi)
     } else {
         let d = if lo == 0.0 { 1.0 } else { lo.abs() * 0.1 };
-        Some((lo - d, hi + d))
-    }
+        (lo - d, hi + d)
+    };
+    // Ends near the f64 limits can have a span that is not finite: not drawable.
+    ((hi - lo).is_finite() && lo.is_finite() && hi.is_finite()).then_some((lo, hi))
 }
 
 /// The data's finite min..max padded by 5% of the span each side (0..1 without data).

@@ -55,7 +55,11 @@ fn fit_label(label: &str, size: f64, max_w: f64) -> String {
     if text_width(label, size) <= max_w {
         return label.to_string();
     }
-    let mut chars: Vec<char> = label.chars().collect();
+    // No glyph is narrower than a tenth of the font size, so a label of more characters
+    // than that can never fit: cut it there first (a huge header must not take quadratic
+    // time).
+    let most = (max_w / (0.1 * size)).max(0.0) as usize + 1;
+    let mut chars: Vec<char> = label.chars().take(most).collect();
     while !chars.is_empty() {
         chars.pop();
         let s: String = chars.iter().collect::<String>() + "…";

@@ -31,7 +31,8 @@ pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> (f64, Vec<f64>) {
     let first = ((lo - eps) / step).ceil() as i64;
     let last = ((hi + eps) / step).floor() as i64;
     let mut v = Vec::new();
-    if last >= first && last - first <= 1000 {
+    // In i128: near the f64 limits the indices saturate and an i64 difference would wrap.
+    if last >= first && (last as i128 - first as i128) <= 1000 {
         for i in first..=last {
             // i * step (not an accumulated sum): no drift, and exact zero at i = 0.
             v.push(i as f64 * step);

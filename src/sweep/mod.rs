@@ -595,6 +595,16 @@ pub fn plan(world: &World, which: Option<&str>) -> (Option<SweepPlan>, Vec<Diagn
     };
     // Column names must be unique and must not shadow the fixed columns.
     let mut taken: Vec<&str> = vec!["point", "cost", "feasible", "violated"];
+    for v in &sw.vary {
+        let name = &v.name.name;
+        if taken.contains(&name.as_str()) {
+            post.error(
+                Diagnostic::error("E0620", format!("varied parameter `{name}` would repeat a column of points.csv"))
+                    .at(v.name.span)
+                    .hint("`point`, `cost`, `feasible` and `violated` are fixed columns; rename the parameter"),
+            );
+        }
+    }
     taken.extend(vary.iter().map(|v| v.name.as_str()));
     for r in &sw.records {
         if taken.contains(&r.name.name.as_str()) {

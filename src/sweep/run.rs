@@ -333,7 +333,7 @@ fn ranking(points: &Path, n: usize) -> Result<(String, u64), String> {
         if f.get(fi) != Some(&"1") {
             continue;
         }
-        let Ok(cost) = f[ci].parse::<f64>() else { continue };
+        let Some(Ok(cost)) = f.get(ci).map(|x| x.parse::<f64>()) else { continue };
         if cost.is_nan() {
             continue;
         }
@@ -406,13 +406,28 @@ pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>, force: bool) -
             let path = d.join("points.csv");
             let f = std::fs::File::open(&path).map_err(|e| format!("cannot read {}: {}", path.display(), crate::loader::io_reason(&e)))?;
             let mut next = m.start;
+            let columns = m.columns.join(",");
             for (j, l) in BufReader::new(f).lines().enumerate() {
                 let l = l.map_err(|e| e.to_string())?;
                 if j == 0 {
+                    // The header is the manifest's: a points.csv copied from another sweep
+                    // (or edited) is not merged.
+                    if l != columns {
+                        return Err(format!("{}: its header is not the columns of its sweep.json", path.display()));
+                    }
                     if i > 0 {
                         continue;
                     }
                 } else {
+                    if l.split(',').count() != m.columns.len() {
+                        return Err(format!(
+                            "{} line {}: {} fields, the header has {}",
+                            path.display(),
+                            j + 1,
+                            l.split(',').count(),
+                            m.columns.len()
+                        ));
+                    }
                     // Every row is the next point of its shard.
                     let index = l.split(',').next().and_then(|x| x.parse::<u64>().ok());
                     if index != Some(next) || next >= m.end {
