@@ -89,6 +89,9 @@ pub enum Op {
     DivCR(u32, u32),
     /// `d = r * r`.
     SquareR(u32),
+    /// Two products in a row, `d1 = r * c1`, then `d2 = d1 * c2`: (d1, c1, d2, c2). The most
+    /// common pair in rotor models (chains of coefficients), fused to save a dispatch.
+    MulR2(u32, u32, u32, u32),
     /// `d = sqrt(r)`.
     SqrtR(u32),
     /// `d = if r f y then (r or o) else (o or r)`: (f, d, y, o, r_then). With `r_then` the
@@ -113,11 +116,11 @@ impl Op {
             Op::Add(d, ..) | Op::Sub(d, ..) | Op::Mul(d, ..) | Op::Div(d, ..) | Op::Un(_, d, _) | Op::Bin(_, d, ..) => d,
             Op::Select(d, ..) | Op::Atmo(d, ..) | Op::CmpSelect(_, d, ..) | Op::CmpSelectR(_, d, ..) => d,
             Op::AddR(d, _) | Op::MulR(d, _) | Op::SubRC(d, _) | Op::SubCR(d, _) | Op::DivRC(d, _) | Op::DivCR(d, _) => d,
-            Op::SquareR(d) | Op::SqrtR(d) => d,
+            Op::SquareR(d) | Op::SqrtR(d) | Op::MulR2(_, _, d, _) => d,
         }
     }
     fn max_slot(&self) -> u32 {
-        reads(self).into_iter().fold(self.dst(), u32::max)
+        writes(self).into_iter().chain(reads(self)).fold(0, u32::max)
     }
 }
 
@@ -147,7 +150,16 @@ pub fn reads(op: &Op) -> Vec<u32> {
         Op::CmpSelect(_, _, x, y, t, e) => vec![x, y, t, e],
         Op::AddR(_, c) | Op::MulR(_, c) | Op::SubRC(_, c) | Op::SubCR(_, c) | Op::DivRC(_, c) | Op::DivCR(_, c) => vec![c],
         Op::SquareR(_) | Op::SqrtR(_) => vec![],
+        Op::MulR2(_, c1, _, c2) => vec![c1, c2],
         Op::CmpSelectR(_, _, y, o, _) => vec![y, o],
+    }
+}
+
+/// The slots an op writes (one, except for a fused pair).
+pub fn writes(op: &Op) -> Vec<u32> {
+    match *op {
+        Op::MulR2(d1, _, d2, _) => vec![d1, d2],
+        _ => vec![op.dst()],
     }
 }
 
@@ -156,6 +168,7 @@ fn reads_register(op: &Op) -> bool {
         op,
         Op::AddR(..)
             | Op::MulR(..)
+            | Op::MulR2(..)
             | Op::SubRC(..)
             | Op::SubCR(..)
             | Op::DivRC(..)
@@ -264,6 +277,11 @@ pub fn fuse(ops: Vec<Op>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
             Some(prev) => read_register(op, prev.dst()),
             None => op,
         };
+        // `r * c1` then `_ * c2`: one dispatch instead of two.
+        if let (Some(&Op::MulR(d1, c1)), Op::MulR(d2, c2)) = (out.last(), op) {
+            *out.last_mut().unwrap() = Op::MulR2(d1, c1, d2, c2);
+            continue;
+        }
         out.push(op);
     }
     Code::new(out)
@@ -328,6 +346,11 @@ impl Code {
                 Op::DivCR(d, c) => (d, get(c) / r),
                 Op::SquareR(d) => (d, r * r),
                 Op::SqrtR(d) => (d, r.sqrt()),
+                Op::MulR2(d1, c1, d2, c2) => {
+                    let v = r * get(c1);
+                    set(d1, v);
+                    (d2, v * get(c2))
+                }
                 Op::CmpSelectR(f, d, y, o, r_then) => (d, if compare(f, r, get(y)) == r_then { r } else { get(o) }),
             };
             set(d, v);
@@ -427,6 +450,16 @@ impl Code {
                 Op::SqrtR(d) => {
                     let r = get(prev);
                     lanes!(d, l, r[l].sqrt())
+                }
+                Op::MulR2(d1, c1, d2, c2) => {
+                    let (r, y) = (get(prev), get(c1));
+                    let mut v = [0.0; LANES];
+                    for l in 0..LANES {
+                        v[l] = r[l] * y[l];
+                    }
+                    set(d1, v);
+                    let y = get(c2);
+                    lanes!(d2, l, v[l] * y[l])
                 }
                 Op::CmpSelectR(f, d, y, o, r_then) => {
                     let (r, y, o) = (get(prev), get(y), get(o));
@@ -577,7 +610,7 @@ pub fn cosd(x: f64) -> f64 {
 }
 
 /// Human-readable listing of compiled code (snapshotted, so compiler changes show in review).
-/// `_` is the result of the line before, read from the register.
+/// One instruction per line; `_` is the result of the one before, read from the register.
 pub fn disassemble(code: &Code, name: &dyn Fn(u32) -> String) -> String {
     let mut out = String::new();
     for op in code.ops() {
@@ -600,6 +633,7 @@ pub fn disassemble(code: &Code, name: &dyn Fn(u32) -> String) -> String {
             Op::DivCR(d, c) => format!("{} = Div {} _", n(d), n(c)),
             Op::SquareR(d) => format!("{} = Square _", n(d)),
             Op::SqrtR(d) => format!("{} = Sqrt _", n(d)),
+            Op::MulR2(d1, c1, d2, c2) => format!("{} = Mul _ {} ; {} = Mul _ {}", n(d1), n(c1), n(d2), n(c2)),
             Op::CmpSelectR(f, d, y, o, r_then) => {
                 let (t, e) = if r_then { ("_".to_string(), n(o)) } else { (n(o), "_".to_string()) };
                 format!("{} = if {:?} _ {} then {t} else {e}", n(d), f, n(y))

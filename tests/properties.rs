@@ -257,14 +257,15 @@ proptest! {
             *l = [*v; LANES];
         }
         fused.run_lanes(&mut lanes, &[]);
-        for op in fused.ops() {
-            let d = op.dst() as usize;
+        for d in fused.ops().iter().flat_map(rdaa::vm::writes) {
+            let d = d as usize;
             prop_assert!(same(plain[d], fast[d]), "slot {} of\n{:?}\nfused to\n{:?}", d, ops, fused.ops());
             prop_assert!(lanes[d].iter().all(|&v| same(v, plain[d])), "lanes, slot {} of\n{:?}\nfused to\n{:?}", d, ops, fused.ops());
         }
-        // Only comparison + select pairs merge; nothing else is dropped.
+        // Only comparison + select pairs and product pairs merge; nothing else is dropped.
         let pairs = fused.ops().iter().filter(|o| matches!(o, rdaa::vm::Op::CmpSelect(..) | rdaa::vm::Op::CmpSelectR(..))).count();
-        prop_assert_eq!(fused.ops().len() + pairs, ops.len());
+        let products = fused.ops().iter().filter(|o| matches!(o, rdaa::vm::Op::MulR2(..))).count();
+        prop_assert_eq!(fused.ops().len() + pairs + products, ops.len());
         if kept == 1 {
             prop_assert_eq!(pairs, 0);
         }
