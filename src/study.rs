@@ -388,6 +388,8 @@ pub fn inline_model_with(
 ) -> Option<HashMap<String, Val>> {
     let mut scope = Scope { what: "model", ..Scope::default() };
     let mut declared_out: HashMap<String, (Dim, Span)> = HashMap::new();
+    // Outputs declared in `degC`/`degF`: a plain 0 assigned to one is E0332.
+    let mut offset_out: HashMap<String, (crate::units::Unit, Span)> = HashMap::new();
     let mut outputs: HashMap<String, Val> = HashMap::new();
     let mut ok = true;
     let inputs: Vec<&str> = model
@@ -395,7 +397,16 @@ pub fn inline_model_with(
         .iter()
         .filter_map(|m| if let ModelMember::Input { name, .. } = m { Some(name.name.as_str()) } else { None })
         .collect();
-    for (name, _) in bindings {
+    for (i, (name, _)) in bindings.iter().enumerate() {
+        if let Some((first, _)) = bindings[..i].iter().find(|(n, _)| n.name == name.name) {
+            b.error(
+                Diagnostic::error("E0431", format!("input `{}` of `{}` is bound twice", name.name, model.id.name))
+                    .at(name.span)
+                    .note(first.span, "first bound here")
+                    .hint("remove one of the bindings"),
+            );
+            ok = false;
+        }
         if !inputs.contains(&name.name.as_str()) {
             let mut d = Diagnostic::error("E0420", format!("model `{}` has no input `{}`", model.id.name, name.name)).at(name.span);
             let c: Vec<String> = inputs.iter().map(|s| s.to_string()).collect();
@@ -425,6 +436,7 @@ pub fn inline_model_with(
                     let bound = bindings.iter().find(|(n, _)| n.name == name.name);
                     let v = match (bound, default) {
                         (Some((n, v)), _) => {
+                            crate::compile::plain_zero_in_offset_unit(b, &v.ty, &u, n.span, unit.span);
                             if !fits(&v.ty, &u.dim) {
                                 b.error(
                                 Diagnostic::error("E0422", format!("input `{}` of `{}` expects {}, the binding is {}", name.name, model.id.name, u.dim, show_ty(&v.ty)))
@@ -476,6 +488,9 @@ pub fn inline_model_with(
                 }
                 ModelMember::Output { name, unit } => {
                     if let Some(u) = b.unit(unit) {
+                        if u.offset != 0.0 {
+                            offset_out.insert(name.name.clone(), (u, unit.span));
+                        }
                         if declared_out.insert(name.name.clone(), (u.dim, name.span)).is_some() {
                             b.error(Diagnostic::error("E0425", format!("output `{}` is declared twice", name.name)).at(name.span));
                         }
@@ -529,6 +544,9 @@ pub fn inline_model_with(
                         ok = false;
                         break 'member;
                     };
+                    if let Some((u, at)) = offset_out.get(&name.name) {
+                        crate::compile::plain_zero_in_offset_unit(b, &v.ty, u, value.span, *at);
+                    }
                     if !fits(&v.ty, &dim) {
                         b.error(
                             Diagnostic::error(
@@ -1098,7 +1116,10 @@ pub fn compile_pipeline(
             continue;
         }
         let readers = |code: &[Op]| code.iter().flat_map(crate::vm::reads).filter(|x| *x == r).count();
-        let elsewhere = readers(&design_code) + readers(&leg_code) + readers(&step_code) + outputs.iter().filter(|o| o.slot == r).count();
+        // A state folded before may now read `r` as its (negated) rate: that is a reader.
+        let folded = states.iter().filter(|(st, _, _)| st.rate == Some(r) && st.negate).count();
+        let elsewhere =
+            readers(&design_code) + readers(&leg_code) + readers(&step_code) + outputs.iter().filter(|o| o.slot == r).count() + folded;
         if let Some(pos) = step_code.iter().position(|op| matches!(op, Op::Un(crate::vm::Un::Neg, d, _) if *d == r)) {
             if elsewhere == 0 {
                 if let Op::Un(_, _, x) = step_code.remove(pos) {
