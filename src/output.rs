@@ -222,20 +222,15 @@ pub fn write_set(dir: &Path, files: &[(&str, Vec<u8>)], written: &[(PathBuf, &st
         remove_all(&mut written.iter().map(|w| &w.0));
         return Err(format!("cannot create output folder {}: {}", dir.display(), io(&e)));
     }
+    if let Some(t) = all.iter().map(|n| dir.join(n)).find(|t| t.is_dir()) {
+        remove_all(&mut written.iter().map(|w| &w.0));
+        return Err(format!("{} is a folder; cannot write results there", t.display()));
+    }
     let pid = std::process::id();
     remove_stale(dir, &all, pid);
     let mut temps: Vec<(PathBuf, PathBuf)> = written.iter().map(|(tmp, name)| (tmp.clone(), dir.join(name))).collect();
-    if let Some((_, t)) = temps.iter().find(|(_, t)| t.is_dir()) {
-        let msg = format!("{} is a folder; cannot write results there", t.display());
-        remove_all(&mut temps.iter().map(|t| &t.0));
-        return Err(msg);
-    }
     for (name, bytes) in files {
         let target = dir.join(name);
-        if target.is_dir() {
-            remove_all(&mut temps.iter().map(|t| &t.0));
-            return Err(format!("{} is a folder; cannot write results there", target.display()));
-        }
         let tmp = temp_name(dir, name);
         let res = (|| -> std::io::Result<()> {
             let mut f = std::fs::File::create(&tmp)?;
