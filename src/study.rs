@@ -80,6 +80,25 @@ impl LegData {
     }
 }
 
+/// A `let` value against its declared unit, in a model or a pipeline: E0332 for a plain 0
+/// in an offset unit, E0426 for another dimension; the value takes the declared dimension
+/// (a plain `0` included). None when an error was reported.
+fn declared_let(b: &mut Builder, name: &ast::Ident, unit: Option<&ast::UnitExpr>, value: &Expr, v: Val) -> Option<Val> {
+    let Some(u) = unit else { return Some(v) };
+    let Some(un) = b.unit(u) else { return Some(v) };
+    crate::compile::plain_zero_in_offset_unit(b, &v.ty, &un, value.span, u.span);
+    if !fits(&v.ty, &un.dim) {
+        b.error(
+            Diagnostic::error("E0426", format!("`{}` is declared {} but its value is {}", name.name, un.dim, show_ty(&v.ty)))
+                .at(value.span)
+                .label(format!("this is {}", show_ty(&v.ty)))
+                .note(u.span, "declared here"),
+        );
+        return None;
+    }
+    Some(Val { ty: Ty::Num(un.dim), ..v })
+}
+
 /// The most Euler steps one mission may take: far beyond any preliminary-design need, and a
 /// run stays within minutes per case.
 pub const MAX_MISSION_STEPS: f64 = 1e9;
@@ -499,30 +518,10 @@ pub fn inline_model_with(
                     }
                 }
                 ModelMember::Let { name, unit, value } => {
-                    let Some(v) = b.expr(value, &scope) else {
+                    let Some(v) = b.expr(value, &scope).and_then(|v| declared_let(b, name, unit.as_ref(), value, v)) else {
                         ok = false;
                         break 'member;
                     };
-                    let mut v = v;
-                    if let Some(u) = unit {
-                        if let Some(un) = b.unit(u) {
-                            crate::compile::plain_zero_in_offset_unit(b, &v.ty, &un, value.span, u.span);
-                            if !fits(&v.ty, &un.dim) {
-                                b.error(
-                                    Diagnostic::error(
-                                        "E0426",
-                                        format!("`{}` is declared {} but its value is {}", name.name, un.dim, show_ty(&v.ty)),
-                                    )
-                                    .at(value.span)
-                                    .label(format!("this is {}", show_ty(&v.ty)))
-                                    .note(u.span, "declared here"),
-                                );
-                                ok = false;
-                                break 'member;
-                            }
-                            v = Val { ty: Ty::Num(un.dim), ..v };
-                        }
-                    }
                     define(b, &mut scope, name, v);
                 }
                 ModelMember::Assign { name, value } => {
@@ -915,24 +914,7 @@ pub fn compile_pipeline(
                 }
             }
             PipelineMember::Let { name, unit, value } => {
-                let Some(mut v) = b.expr(value, &scope) else { continue };
-                if let Some(u) = unit {
-                    if let Some(un) = b.unit(u) {
-                        crate::compile::plain_zero_in_offset_unit(&mut b, &v.ty, &un, value.span, u.span);
-                        if !fits(&v.ty, &un.dim) {
-                            b.error(
-                                Diagnostic::error(
-                                    "E0426",
-                                    format!("`{}` is declared {} but its value is {}", name.name, un.dim, show_ty(&v.ty)),
-                                )
-                                .at(value.span)
-                                .note(u.span, "declared here"),
-                            );
-                            continue;
-                        }
-                        v = Val { ty: Ty::Num(un.dim), ..v };
-                    }
-                }
+                let Some(v) = b.expr(value, &scope).and_then(|v| declared_let(&mut b, name, unit.as_ref(), value, v)) else { continue };
                 b.name_slot(v, &name.name);
                 scope.poisoned.remove(&name.name);
                 scope.locals.insert(name.name.clone(), v);
