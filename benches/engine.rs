@@ -14,7 +14,7 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
 
-use rdaa::study::{MissionData, Program, Study};
+use rdaa::check::{MissionData, Program, Study};
 
 mod common;
 
@@ -23,7 +23,7 @@ fn load() -> Study {
     let search = rdaa::loader::SearchPath::new(&[], Some(&path));
     let (world, diags) = rdaa::loader::load(&path, &search);
     assert!(diags.is_empty());
-    let (study, diags) = rdaa::study::check(&world, None);
+    let (study, diags) = rdaa::check::study(&world, None);
     assert!(diags.is_empty(), "{}", rdaa::diag::render(&world.sources, &diags));
     study.unwrap()
 }

@@ -17,8 +17,9 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
-use rdaa::study::MissionData;
-use rdaa::sweep::{Evaluator, RunOptions, SweepPlan};
+use rdaa::check::MissionData;
+use rdaa::check::SweepPlan;
+use rdaa::sweep::{Evaluator, RunOptions};
 
 mod common;
 
@@ -27,7 +28,7 @@ fn plan(file: &str, which: &str) -> SweepPlan {
     let search = rdaa::loader::SearchPath::new(&[], Some(&path));
     let (world, diags) = rdaa::loader::load(&path, &search);
     assert!(diags.is_empty(), "{}", rdaa::diag::render(&world.sources, &diags));
-    let (p, diags) = rdaa::sweep::plan(&world, Some(which));
+    let (p, diags) = rdaa::check::sweep(&world, Some(which));
     p.unwrap_or_else(|| panic!("{}", rdaa::diag::render(&world.sources, &diags)))
 }
 

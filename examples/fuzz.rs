@@ -202,7 +202,7 @@ fn main() {
         let t0 = Instant::now();
         let res = std::panic::catch_unwind(|| {
             let (world, mut diags) = rdaa::loader::load_text("fuzz.rdaa", &input, &search);
-            let (_s, more) = rdaa::study::check(&world, None);
+            let (_s, more) = rdaa::check::study(&world, None);
             diags.extend(more);
             let text = rdaa::diag::render(&world.sources, &diags);
             diags.iter().any(|d| d.code == "E0001") || text.is_empty() && !diags.is_empty()

@@ -97,7 +97,7 @@ pub fn load_table(name: &str, text: &str) -> Result<Table, String> {
             (Some(a), Some(b)) if b > a => (h[..a].trim(), h[a + 1..b].trim()),
             _ => return Err(format!("column {} header `{h}` has no unit; write it as `name [unit]`", i + 1)),
         };
-        let unit = crate::compile::parse_unit_text(unit_text).map_err(|e| format!("column `{qname}`: {e}"))?;
+        let unit = crate::unit_expr::parse_unit_text(unit_text).map_err(|e| format!("column `{qname}`: {e}"))?;
         if qname == "altitude" {
             if unit.dim != Dim::base(0) {
                 return Err(format!("column `altitude` must be a length, found {}", unit.dim));

@@ -9,7 +9,6 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::diag::{self, Diagnostic};
 use crate::loader::{self, SearchPath, World};
-use crate::study;
 
 /// Writes to standard output; a closed pipe (`rdaa models | head`) ends the program
 /// quietly with success, as it does for any well-behaved command-line tool.
@@ -304,14 +303,14 @@ fn print_diags(world: &World, diags: &[Diagnostic]) {
 }
 
 /// Loads and checks; on errors prints them and returns the exit code.
-fn load_and_check(g: &Global, file: &Path, which: Option<&str>) -> Result<(World, Option<study::Study>), u8> {
+fn load_and_check(g: &Global, file: &Path, which: Option<&str>) -> Result<(World, Option<crate::check::Study>), u8> {
     let search = SearchPath::new(&g.models, Some(file));
     let (world, mut diags) = loader::load(file, &search);
     if world.root_file.is_none() {
         print_diags(&world, &diags);
         return Err(EXIT_IO);
     }
-    let (st, more) = study::check(&world, which);
+    let (st, more) = crate::check::study(&world, which);
     diags.extend(more);
     let errors = diags.iter().any(|d| d.severity == diag::Severity::Error);
     print_diags(&world, &diags);
@@ -322,7 +321,7 @@ fn load_and_check(g: &Global, file: &Path, which: Option<&str>) -> Result<(World
 }
 
 /// Loads and checks a file that must define a study.
-fn load_study(g: &Global, file: &Path, which: Option<&str>) -> Result<study::Study, u8> {
+fn load_study(g: &Global, file: &Path, which: Option<&str>) -> Result<crate::check::Study, u8> {
     let (_world, st) = load_and_check(g, file, which)?;
     st.ok_or_else(|| {
         eprintln!("error: {} defines no study\n  = hint: a study file has `study name {{ integrator euler step 1 s  run <pipeline> on <geometries> over <missions> }}`", file.display());
@@ -331,39 +330,22 @@ fn load_study(g: &Global, file: &Path, which: Option<&str>) -> Result<study::Stu
 }
 
 fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> u8 {
-    let (world, st) = match load_and_check(g, file, which) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
-    // Sweeps are checked too (their levels, records, cost and constraints).
-    let mut sweep_diags = Vec::new();
-    let mut sweep_points = Vec::new();
-    let mut sweep_departures = Vec::new();
-    for sw in &world.sweeps {
-        let (plan, ds) = crate::sweep::plan(&world, Some(&sw.item.name.name));
-        // The study-level checks already passed, so whatever `plan` reports is the sweep's.
-        sweep_diags.extend(ds);
-        if let Some(p) = plan {
-            sweep_points.push((p.name.clone(), p.points));
-            sweep_departures.extend(p.departures);
-        }
+    let search = SearchPath::new(&g.models, Some(file));
+    let (world, mut diags) = loader::load(file, &search);
+    if world.root_file.is_none() {
+        print_diags(&world, &diags);
+        return EXIT_IO;
     }
-    if !sweep_diags.is_empty() {
-        print_diags(&world, &sweep_diags);
-        if sweep_diags.iter().any(|d| d.severity == diag::Severity::Error) {
-            return EXIT_STUDY;
-        }
+    // The study and every sweep (levels, records, cost and constraints), checked once.
+    let checked = crate::check::everything(&world, which);
+    diags.extend(checked.diags);
+    print_diags(&world, &diags);
+    if diags.iter().any(|d| d.severity == diag::Severity::Error) {
+        return EXIT_STUDY;
     }
-    let mut all: Vec<crate::compile::Departure> = match &st {
-        Some(s) => s.departures.iter().map(|(d, _)| d.clone()).collect(),
-        None => study::all_departures(&world),
-    };
-    for d in sweep_departures {
-        if !all.iter().any(|x| x.span == d.span) {
-            all.push(d);
-        }
-    }
-    all.sort_by_key(|d| (d.span.file, d.span.start));
+    let st = checked.study;
+    let sweep_points: Vec<(String, u64)> = checked.sweeps.iter().map(|p| (p.name.clone(), p.points)).collect();
+    let all = checked.departures;
     let deps: Vec<study_dep::Dep> = all.iter().map(|d| study_dep::from(&world, d)).collect();
     let mut out = String::new();
     match &st {
@@ -401,7 +383,7 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
 }
 
 mod study_dep {
-    use crate::compile::Departure;
+    use crate::check::Departure;
     use crate::loader::World;
 
     pub struct Dep {
@@ -476,7 +458,7 @@ fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> u8 {
     };
     let mut s = format!("digraph \"{}\" {{\n  rankdir=LR;\n", st.name);
     for gr in &st.graphs {
-        s.push_str(&crate::plan::dot(&gr.name, &gr.nodes, &[], &gr.sinks));
+        s.push_str(&gr.dot());
     }
     s.push_str("}\n");
     out!("{s}");
@@ -529,7 +511,7 @@ fn cmd_units() -> u8 {
         out.push_str(&format!("  {s}{}\n", if p { " *" } else { "" }));
     }
     out.push_str("\nprefixes: Y Z E P T G M k h da d c m µ (or u) n p f\nfunctions: ");
-    out.push_str(&crate::compile::builtin_names().join(", "));
+    out.push_str(&crate::check::expr::builtin_names().join(", "));
     out.push('\n');
     out!("{out}");
     EXIT_OK
@@ -584,7 +566,7 @@ fn parse_shard(s: &str) -> Result<(u64, u64), String> {
 
 /// Loads a study file and plans its sweep `which`, printing the diagnostics; the error is
 /// the exit code.
-fn load_sweep(g: &Global, file: &Path, which: Option<&str>) -> Result<crate::sweep::SweepPlan, u8> {
+fn load_sweep(g: &Global, file: &Path, which: Option<&str>) -> Result<crate::check::SweepPlan, u8> {
     let search = SearchPath::new(&g.models, Some(file));
     let (world, mut diags) = loader::load(file, &search);
     if world.root_file.is_none() {
@@ -595,7 +577,7 @@ fn load_sweep(g: &Global, file: &Path, which: Option<&str>) -> Result<crate::swe
         print_diags(&world, &diags);
         return Err(EXIT_STUDY);
     }
-    let (plan, more) = crate::sweep::plan(&world, which);
+    let (plan, more) = crate::check::sweep(&world, which);
     diags.extend(more);
     print_diags(&world, &diags);
     plan.ok_or(EXIT_STUDY)
@@ -622,8 +604,8 @@ fn cmd_optimize(g: &Global, file: &Path, out: &Path, a: &OptimizeArgs, which: Op
         Err(code) => return code,
     };
     let seed = a.seed.unwrap_or(match plan.sampling {
-        crate::sweep::Sampling::Random { seed, .. } | crate::sweep::Sampling::Latin { seed, .. } => seed,
-        crate::sweep::Sampling::Grid => 1,
+        crate::check::sweep::Sampling::Random { seed, .. } | crate::check::sweep::Sampling::Latin { seed, .. } => seed,
+        crate::check::sweep::Sampling::Grid => 1,
     });
     let opts = crate::sweep::optimize::Options { starts: a.starts, searches: a.searches, max_evals: a.max_evals, tol: a.tol, seed };
     let t = std::time::Instant::now();
@@ -741,7 +723,8 @@ fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
                 return if world.root_file.is_none() { EXIT_IO } else { EXIT_STUDY };
             }
             let mut ds = Vec::new();
-            let missions: Vec<_> = world.missions.iter().filter_map(|m| study::mission(&m.item, &mut ds, &mut Vec::new())).collect();
+            let missions: Vec<_> =
+                world.missions.iter().filter_map(|m| crate::check::mission::derive(&m.item, &mut ds, &mut Vec::new())).collect();
             if !ds.is_empty() {
                 print_diags(&world, &ds);
                 return EXIT_STUDY;

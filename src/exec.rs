@@ -5,7 +5,7 @@
 
 use rayon::prelude::*;
 
-use crate::study::{MissionData, Program, Study};
+use crate::check::{MissionData, Program, Study};
 use crate::syntax::ast::Reduction;
 use crate::vm::{Lane, LANES};
 

@@ -6,9 +6,9 @@ use std::collections::BinaryHeap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
+use crate::check::{MissionData, ModelFn};
 use crate::loader::{self, SearchPath};
 use crate::plot::{self, Annotation, Axis, Legend, LineChart, ParallelCoordinates, Series, Style};
-use crate::study::{MissionData, ModelFn};
 
 const W: u32 = 900;
 const H: u32 = 600;

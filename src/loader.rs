@@ -200,6 +200,9 @@ pub struct World {
     pub sweeps: Vec<Sourced<ast::Sweep>>,
     /// The file the user named.
     pub root_file: Option<FileId>,
+    /// Every module id a `use` named, loaded or not: a stage of a module that failed to load
+    /// needs no second error telling the user to `use` it.
+    pub uses: std::collections::BTreeSet<String>,
 }
 
 impl World {
@@ -394,6 +397,7 @@ impl Loader<'_> {
     }
 
     fn use_module(&mut self, id: &ast::Ident, from: Option<FileId>) {
+        self.world.uses.insert(id.name.clone());
         if self.world.models.contains_key(&id.name) || !self.used.insert(id.name.clone()) {
             return;
         }

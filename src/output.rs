@@ -6,8 +6,8 @@
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+use crate::check::Study;
 use crate::exec::CaseResult;
-use crate::study::Study;
 
 /// A column-major-free, row-based table with typed cells.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -146,7 +146,7 @@ fn output_columns(study: &Study, t: &mut Table) -> Vec<(String, f64, f64)> {
     cols
 }
 
-fn fill(p: &crate::study::Program, vals: &[f64], cols: &[(String, f64, f64)]) -> Vec<Cell> {
+fn fill(p: &crate::check::Program, vals: &[f64], cols: &[(String, f64, f64)]) -> Vec<Cell> {
     cols.iter()
         .map(|(n, scale, offset)| match p.outputs.iter().position(|o| &o.name == n) {
             Some(i) => Cell::Num(display(vals[i], *scale, *offset)),

@@ -207,10 +207,13 @@ pub fn compare(dir: &Path) -> Result<Report, String> {
     let tables: Tables = serde_json::from_str(TABLES_JSON).map_err(|e| format!("tables.json: {e}"))?;
     let errata: Errata = serde_json::from_str(ERRATA_JSON).map_err(|e| format!("errata.json: {e}"))?;
     // The key columns must be there (a table saved with `;` as the separator has none).
+    // A geometry run with overrides is shown as `point_mass{fuel_litres=0.001}`; the printed
+    // tables name the geometry alone (the thesis study runs one variant of each).
     let key = |r: &HashMap<String, String>, file: &str, cols: &[&str]| -> Result<Vec<String>, String> {
         cols.iter()
             .map(|c| {
-                r.get(*c).cloned().ok_or_else(|| format!("{file} has no `{c}` column; is it the output of `rdaa run studies/thesis.rdaa`?"))
+                let v = r.get(*c).ok_or_else(|| format!("{file} has no `{c}` column; is it the output of `rdaa run studies/thesis.rdaa`?"))?;
+                Ok(if *c == "geometry" { v.split('{').next().unwrap_or(v).to_string() } else { v.clone() })
             })
             .collect()
     };

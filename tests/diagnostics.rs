@@ -79,13 +79,13 @@ fn check(path: &Path) -> (World, Vec<Diagnostic>) {
     let search = SearchPath::new(&[], Some(path));
     let (world, mut diags) = loader::load(path, &search);
     if world.root_file.is_some() {
-        let (_study, more) = rdaa::study::check(&world, None);
+        let (_study, more) = rdaa::check::study(&world, None);
         let study_errors = more.iter().any(|d| d.severity == rdaa::diag::Severity::Error);
         diags.extend(more);
         // As `rdaa check`: sweeps are checked once the rest is clean.
         if !study_errors && diags.is_empty() {
             for sw in &world.sweeps {
-                let (_plan, ds) = rdaa::sweep::plan(&world, Some(&sw.item.name.name));
+                let (_plan, ds) = rdaa::check::sweep(&world, Some(&sw.item.name.name));
                 diags.extend(ds);
             }
         }

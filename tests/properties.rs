@@ -73,7 +73,7 @@ const TOKENS: &[&str] = &[
 fn check_text(text: &str) -> Vec<rdaa::diag::Diagnostic> {
     let search = rdaa::loader::SearchPath::new(&[], None);
     let (world, mut diags) = rdaa::loader::load_text("gen.rdaa", text, &search);
-    let (_s, more) = rdaa::study::check(&world, None);
+    let (_s, more) = rdaa::check::study(&world, None);
     diags.extend(more);
     for d in &diags {
         assert_ne!(d.code, "E0001", "internal error on {text:?}");
@@ -113,11 +113,11 @@ proptest! {
     #[test]
     fn unit_scales_compose(v in -1e6f64..1e6) {
         // `v km` is 1000 `v m`, `v min` is 60 `v s`, and `v kg/m^3` equals `v [g/L]`.
-        let km = rdaa::compile::parse_unit_text("km").unwrap();
-        let m = rdaa::compile::parse_unit_text("m").unwrap();
+        let km = rdaa::unit_expr::parse_unit_text("km").unwrap();
+        let m = rdaa::unit_expr::parse_unit_text("m").unwrap();
         prop_assert_eq!(v * km.scale, v * 1000.0 * m.scale);
-        let a = rdaa::compile::parse_unit_text("kg/m^3").unwrap();
-        let b = rdaa::compile::parse_unit_text("g/L").unwrap();
+        let a = rdaa::unit_expr::parse_unit_text("kg/m^3").unwrap();
+        let b = rdaa::unit_expr::parse_unit_text("g/L").unwrap();
         prop_assert_eq!(a.dim, b.dim);
         prop_assert!((a.scale - b.scale).abs() < 1e-15);
     }

@@ -45,7 +45,7 @@ fn run_fixtures_meet_their_expectations() {
         assert!(!exp.is_empty(), "{} has no expectations", f.display());
         let search = rdaa::loader::SearchPath::new(&[], Some(f));
         let (world, mut diags) = rdaa::loader::load(f, &search);
-        let (study, more) = rdaa::study::check(&world, None);
+        let (study, more) = rdaa::check::study(&world, None);
         diags.extend(more);
         let Some(study) = study else {
             failures.push(format!("{}: {}", f.display(), rdaa::diag::render(&world.sources, &diags)));

@@ -24,12 +24,12 @@ fn read(p: PathBuf) -> Vec<u8> {
     std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-fn plan(file: &str, which: &str) -> rdaa::sweep::SweepPlan {
+fn plan(file: &str, which: &str) -> rdaa::check::SweepPlan {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let search = rdaa::loader::SearchPath::new(&[], Some(&path));
     let (world, diags) = rdaa::loader::load(&path, &search);
     assert!(diags.is_empty(), "{}", rdaa::diag::render(&world.sources, &diags));
-    let (p, diags) = rdaa::sweep::plan(&world, Some(which));
+    let (p, diags) = rdaa::check::sweep(&world, Some(which));
     assert!(p.is_some(), "{}", rdaa::diag::render(&world.sources, &diags));
     p.unwrap()
 }
@@ -158,20 +158,20 @@ fn latin_hypercube_uses_every_stratum_once() {
     let p = plan(SMALL, "latin");
     let n = 50;
     for (k, v) in p.vary.iter().enumerate() {
-        let mut counts = vec![0usize; v.levels.len()];
+        let mut counts = vec![0usize; v.levels.len() as usize];
         let mut strata = vec![false; n];
         for i in 0..n as u64 {
             let x = p.point(i)[k];
-            if v.continuous {
-                let (lo, hi) = (v.levels[0], v.levels[v.levels.len() - 1]);
+            if v.levels.continuous() {
+                let (lo, hi) = (v.levels.first(), v.levels.last());
                 let s = (((x - lo) / (hi - lo)) * n as f64).floor() as usize;
                 assert!(!strata[s.min(n - 1)], "stratum {s} of {} used twice", v.name);
                 strata[s.min(n - 1)] = true;
             } else {
-                counts[v.levels.iter().position(|l| *l == x).unwrap()] += 1;
+                counts[(0..v.levels.len()).position(|k| v.levels.at(k) == x).unwrap()] += 1;
             }
         }
-        if !v.continuous {
+        if !v.levels.continuous() {
             // 50 strata over 4 levels: each level 12 or 13 times.
             assert!(counts.iter().all(|c| (12..=13).contains(c)), "{counts:?}");
         }
@@ -180,7 +180,7 @@ fn latin_hypercube_uses_every_stratum_once() {
         for n in [1u64, 2, 7, 50, 1000] {
             let mut seen = vec![false; n as usize];
             for i in 0..n {
-                let j = rdaa::sweep::permute(i, n, key) as usize;
+                let j = rdaa::sweep::sample::permute(i, n, key) as usize;
                 assert!(!seen[j]);
                 seen[j] = true;
             }

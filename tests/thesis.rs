@@ -7,11 +7,11 @@ use std::path::Path;
 use rdaa::thesis::{self, Verdict};
 
 /// Loads, checks and runs a study, writing legs.csv and missions.csv into `dir`.
-fn run_study(file: &str, dir: &Path) -> rdaa::study::Study {
+fn run_study(file: &str, dir: &Path) -> rdaa::check::Study {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let search = rdaa::loader::SearchPath::new(&[], Some(&path));
     let (world, mut diags) = rdaa::loader::load(&path, &search);
-    let (study, more) = rdaa::study::check(&world, None);
+    let (study, more) = rdaa::check::study(&world, None);
     diags.extend(more);
     assert!(diags.is_empty(), "{}", rdaa::diag::render(&world.sources, &diags));
     let study = study.expect("the thesis study checks");
@@ -102,7 +102,7 @@ fn compiled_model_three_code() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/thesis.rdaa");
     let search = rdaa::loader::SearchPath::new(&[], Some(&path));
     let (world, _) = rdaa::loader::load(&path, &search);
-    let (study, _) = rdaa::study::check(&world, None);
+    let (study, _) = rdaa::check::study(&world, None);
     let study = study.unwrap();
     let p = study.programs.iter().find(|p| p.pipeline == "model_three" && p.geometry == "single_rotor").unwrap();
     // Hover and profile power fold to constants; only mass-dependent work is per step.

@@ -2,7 +2,7 @@
 //! baseline. Its arithmetic follows the compiled `.rdaa` modules operation by operation,
 //! so both produce the same bits (each benchmark checks that before timing).
 
-use rdaa::study::MissionData;
+use rdaa::check::MissionData;
 use rdaa::vm::{cosd, sind};
 
 pub const RHO: f64 = 1.2163894;

@@ -23,7 +23,9 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use super::{Evaluator, PointRow, SweepPlan};
+use super::sample::{mix, permute, unit_f64};
+use super::{Evaluator, PointRow};
+use crate::check::sweep::{Levels, SweepPlan};
 use crate::vm::LANES;
 
 pub struct Options {
@@ -168,7 +170,7 @@ impl<'a> Searcher<'a> {
         let n = cont.len();
         let mut basis: Vec<Vec<f64>> = (0..n).map(|j| (0..n).map(|i| if i == j { 1.0 } else { 0.0 }).collect()).collect();
         if let (Some(t), true) = (turn, n > 1) {
-            let v: Vec<f64> = (0..n as u64).map(|i| 2.0 * super::unit_f64(super::mix(t ^ (i << 48))) - 1.0).collect();
+            let v: Vec<f64> = (0..n as u64).map(|i| 2.0 * unit_f64(mix(t ^ (i << 48))) - 1.0).collect();
             let vv: f64 = v.iter().map(|a| a * a).sum();
             if vv > 0.0 {
                 for (j, col) in basis.iter_mut().enumerate() {
@@ -220,7 +222,7 @@ impl<'a> Searcher<'a> {
             if self.budget_left() == 0 {
                 break "evaluation budget spent";
             }
-            let turn = (iterations > 0).then(|| super::mix(self.seed ^ (phase as u64) << 40 ^ iterations));
+            let turn = (iterations > 0).then(|| mix(self.seed ^ (phase as u64) << 40 ^ iterations));
             iterations += 1;
             let polls = self.poll(&x, delta, turn);
             if polls.is_empty() {
@@ -278,15 +280,16 @@ pub fn optimize(plan: &SweepPlan, o: &Options) -> Outcome {
     let vars: Vec<Var> = plan
         .vary
         .iter()
-        .map(|v| {
-            if v.continuous {
-                let (a, b) = (v.levels[0], v.levels[v.levels.len() - 1]);
-                Var::Continuous { lo: a.min(b), hi: a.max(b) }
-            } else {
-                let mut levels = v.levels.clone();
+        .map(|v| match &v.levels {
+            Levels::List(listed) => {
+                let mut levels = listed.clone();
                 levels.sort_by(f64::total_cmp);
                 levels.dedup();
                 Var::Listed(levels)
+            }
+            range => {
+                let (a, b) = (range.first(), range.last());
+                Var::Continuous { lo: a.min(b), hi: a.max(b) }
             }
         })
         .collect();
@@ -299,8 +302,8 @@ pub fn optimize(plan: &SweepPlan, o: &Options) -> Outcome {
                 .iter()
                 .enumerate()
                 .map(|(k, v)| {
-                    let key = super::mix(o.seed.wrapping_add(k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-                    let u = (super::permute(i, n, key) as f64 + super::unit_f64(super::mix(key ^ i))) / n as f64;
+                    let key = mix(o.seed.wrapping_add(k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+                    let u = (permute(i, n, key) as f64 + unit_f64(mix(key ^ i))) / n as f64;
                     match v {
                         Var::Continuous { .. } => u,
                         Var::Listed(levels) => ((u * levels.len() as f64) as usize).min(levels.len() - 1) as f64,

@@ -14,7 +14,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{header, line, units, Evaluator, SweepPlan};
+use super::{header, line, units, Evaluator};
+use crate::check::SweepPlan;
 
 /// Points per rayon task: enough work (each point is thousands of steps) to hide scheduling.
 const CHUNK: u64 = 64;

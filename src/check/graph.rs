@@ -5,12 +5,14 @@
 //! (petgraph's `toposort` has no tie-breaker, and column order and snapshots depend on it).
 
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, HashSet};
 
 use petgraph::algo::tarjan_scc;
 use petgraph::graph::{DiGraph, NodeIndex};
 
+use crate::check::expr::Scope;
 use crate::diag::{Diagnostic, Span};
+use crate::syntax::ast::{Expr, ExprKind};
 
 /// One named node: what it is called, where it is declared, and which nodes it reads.
 #[derive(Clone, Debug)]
@@ -41,9 +43,10 @@ pub fn order(nodes: &[Node]) -> Result<Vec<usize>, Vec<Diagnostic>> {
             let first = &nodes[members[0]];
             let mut d =
                 Diagnostic::error("E0501", format!("dependency cycle: {}", names.join(" -> "))).at(first.span).label("part of the cycle");
+            let in_cycle: HashSet<usize> = members.iter().copied().collect();
             for m in &members {
                 for (dep, s) in &nodes[*m].deps {
-                    if members.contains(dep) {
+                    if in_cycle.contains(dep) {
                         d = d.note(*s, format!("`{}` reads `{}` here", nodes[*m].name, nodes[*dep].name));
                     }
                 }
@@ -56,36 +59,47 @@ pub fn order(nodes: &[Node]) -> Result<Vec<usize>, Vec<Diagnostic>> {
     }
     // Kahn's algorithm, always taking the earliest-declared ready node.
     let mut indeg: Vec<usize> = nodes.iter().map(|n| n.deps.len()).collect();
+    let mut readers: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+    for (j, n) in nodes.iter().enumerate() {
+        for (d, _) in &n.deps {
+            readers[*d].push(j);
+        }
+    }
     let mut ready: BinaryHeap<Reverse<usize>> = (0..nodes.len()).filter(|i| indeg[*i] == 0).map(Reverse).collect();
     let mut out = Vec::with_capacity(nodes.len());
     while let Some(Reverse(i)) = ready.pop() {
         out.push(i);
-        for (j, n) in nodes.iter().enumerate() {
-            for (d, _) in &n.deps {
-                if *d == i {
-                    indeg[j] -= 1;
-                    if indeg[j] == 0 {
-                        ready.push(Reverse(j));
-                    }
-                }
+        for &j in &readers[i] {
+            indeg[j] -= 1;
+            if indeg[j] == 0 {
+                ready.push(Reverse(j));
             }
         }
     }
     Ok(out)
 }
 
-/// Graphviz DOT of one pipeline's graph (for `rdaa graph`).
-pub fn dot(title: &str, nodes: &[Node], sources: &[(&str, Vec<usize>)], sinks: &[(String, Vec<usize>)]) -> String {
+/// The graph of one pipeline, for `rdaa graph`.
+#[derive(Clone, Debug)]
+pub struct PipelineGraph {
+    pub name: String,
+    pub nodes: Vec<Node>,
+    /// Rates and outputs, each with the nodes it reads.
+    pub sinks: Vec<(String, Vec<usize>)>,
+}
+
+impl PipelineGraph {
+    /// Graphviz DOT of the graph, as a cluster of a larger digraph.
+    pub fn dot(&self) -> String {
+        dot(&self.name, &self.nodes, &self.sinks)
+    }
+}
+
+fn dot(title: &str, nodes: &[Node], sinks: &[(String, Vec<usize>)]) -> String {
     let mut s = format!("  subgraph \"cluster_{title}\" {{\n    label=\"pipeline {title}\";\n");
     for (i, n) in nodes.iter().enumerate() {
         let shape = if n.kind == "stage" { "box" } else { "ellipse" };
         s.push_str(&format!("    \"{title}/{i}\" [label=\"{}\\n({})\", shape={shape}];\n", n.name, n.kind));
-    }
-    for (name, users) in sources {
-        s.push_str(&format!("    \"{title}/{name}\" [label=\"{name}\", shape=plaintext];\n"));
-        for u in users {
-            s.push_str(&format!("    \"{title}/{name}\" -> \"{title}/{u}\";\n"));
-        }
     }
     for (i, n) in nodes.iter().enumerate() {
         for (d, _) in &n.deps {
@@ -100,4 +114,31 @@ pub fn dot(title: &str, nodes: &[Node], sources: &[(&str, Vec<usize>)], sinks: &
     }
     s.push_str("  }\n");
     s
+}
+
+/// Names an expression reads: bare names and the heads of dotted paths.
+pub fn refs(e: &Expr, out: &mut Vec<(String, Span)>) {
+    match &e.kind {
+        ExprKind::Path(p) => out.push((p[0].name.clone(), e.span)),
+        ExprKind::Call { args, .. } => args.iter().for_each(|a| refs(a, out)),
+        ExprKind::Unary(_, a) => refs(a, out),
+        ExprKind::Binary(_, a, b) => {
+            refs(a, out);
+            refs(b, out);
+        }
+        ExprKind::If(a, b, c) => {
+            refs(a, out);
+            refs(b, out);
+            refs(c, out);
+        }
+        ExprKind::Departure { expr, .. } => refs(expr, out),
+        ExprKind::Number { .. } | ExprKind::Bool(_) => {}
+    }
+}
+
+/// Whether `e` reads a name whose definition failed (its error is already reported).
+pub fn refs_poisoned(e: &Expr, scope: &Scope) -> bool {
+    let mut r = Vec::new();
+    refs(e, &mut r);
+    r.iter().any(|(n, _)| scope.poisoned.contains(n))
 }

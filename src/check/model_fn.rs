@@ -1,0 +1,71 @@
+//! A model module compiled as a plain function of some of its inputs (plots, tables of a
+//! relation): the other inputs take their defaults.
+
+use std::collections::HashMap;
+
+use crate::atmosphere::Atmosphere;
+use crate::check::expr::{Builder, Operand, Ty, Val, Var};
+use crate::check::model;
+use crate::diag::Diagnostic;
+use crate::syntax::ast::{self, ModelMember};
+use crate::vm::Code;
+
+/// A model module compiled as a plain function of some of its inputs (plots, tables of a
+/// relation): the other inputs take their defaults.
+pub struct ModelFn {
+    init: Vec<f64>,
+    code: Code,
+    inputs: Vec<u32>,
+    /// (output name, slot), in declaration order.
+    pub outputs: Vec<(String, u32)>,
+    atmospheres: Vec<Atmosphere>,
+}
+
+impl ModelFn {
+    /// Compiles `model` with `inputs` (in SI, in this order) as the arguments.
+    pub fn new(model: &ast::Model, inputs: &[&str]) -> Result<ModelFn, Vec<Diagnostic>> {
+        let mut b = Builder::default();
+        let mut binds = Vec::new();
+        let mut slots = Vec::new();
+        for want in inputs {
+            let decl = model.members.iter().find_map(|m| match m {
+                ModelMember::Input { name, unit, .. } if name.name == *want => Some((name, unit)),
+                _ => None,
+            });
+            let Some((name, unit)) = decl else {
+                return Err(vec![Diagnostic::error("E0420", format!("model `{}` has no input `{want}`", model.id.name)).at(model.id.span)]);
+            };
+            let Some(u) = b.unit(unit) else { return Err(b.diags) };
+            let s = b.input_slot(want, Var::Design);
+            slots.push(s);
+            binds.push((name.clone(), Val { ty: Ty::Num(u.dim), var: Var::Design, op: Operand::Slot(s) }));
+        }
+        let outs = model::inline(&mut b, model, &binds, model.id.span, &HashMap::new());
+        let Some(outs) = outs.filter(|_| b.diags.is_empty()) else { return Err(b.diags) };
+        let mut outputs = Vec::new();
+        for m in &model.members {
+            if let ModelMember::Output { name, .. } = m {
+                let v = outs[&name.name];
+                outputs.push((name.name.clone(), b.slot(v)));
+            }
+        }
+        let [design, leg, step] = std::mem::take(&mut b.code);
+        debug_assert!(leg.is_empty() && step.is_empty());
+        Ok(ModelFn { init: b.init.clone(), code: Code::new(design), inputs: slots, outputs, atmospheres: b.atmospheres })
+    }
+
+    /// The outputs (SI, declaration order) at the given input values (SI).
+    pub fn eval(&self, x: &[f64], scratch: &mut Vec<f64>) -> Vec<f64> {
+        scratch.clear();
+        scratch.extend_from_slice(&self.init);
+        for (s, v) in self.inputs.iter().zip(x) {
+            scratch[*s as usize] = *v;
+        }
+        self.code.run(scratch, &self.atmospheres);
+        self.outputs.iter().map(|(_, s)| scratch[*s as usize]).collect()
+    }
+
+    pub fn output(&self, name: &str) -> Option<usize> {
+        self.outputs.iter().position(|(n, _)| n == name)
+    }
+}
