@@ -323,10 +323,12 @@ fn load_and_check(g: &Global, file: &Path, which: Option<&str>) -> Result<(World
 /// Loads and checks a file that must define a study.
 fn load_study(g: &Global, file: &Path, which: Option<&str>) -> Result<crate::check::Study, u8> {
     let (_world, st) = load_and_check(g, file, which)?;
-    st.ok_or_else(|| {
-        eprintln!("error: {} defines no study\n  = hint: a study file has `study name {{ integrator euler step 1 s  run <pipeline> on <geometries> over <missions> }}`", file.display());
-        EXIT_STUDY
-    })
+    st.ok_or_else(|| no_study(file))
+}
+
+fn no_study(file: &Path) -> u8 {
+    eprintln!("error: {} defines no study\n  = hint: a study file has `study name {{ integrator euler step 1 s  run <pipeline> on <geometries> over <missions> }}`", file.display());
+    EXIT_STUDY
 }
 
 fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> u8 {
@@ -409,11 +411,15 @@ mod study_dep {
 }
 
 fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: bool, which: Option<&str>) -> u8 {
-    let st = match load_study(g, file, which) {
-        Ok(s) => s,
+    let (world, st) = match load_and_check(g, file, which) {
+        Ok((w, Some(s))) => (w, s),
+        Ok((_, None)) => return no_study(file),
         Err(code) => return code,
     };
     let results = crate::exec::run_study(&st);
+    // Outputs that are not finite make the run fail, after the tables are written.
+    let not_finite = crate::finite::check(&st, &results);
+    print_diags(&world, &not_finite);
     if !quiet {
         let text = crate::output::summary(&st, &results);
         let mut so = std::io::stdout().lock();
@@ -448,7 +454,11 @@ fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: b
             }
         }
     }
-    EXIT_OK
+    if not_finite.is_empty() {
+        EXIT_OK
+    } else {
+        EXIT_STUDY
+    }
 }
 
 fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> u8 {

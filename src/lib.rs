@@ -7,6 +7,7 @@ pub mod cli;
 pub mod diag;
 pub mod exec;
 pub mod figures;
+pub mod finite;
 pub mod loader;
 pub mod output;
 pub mod plot;

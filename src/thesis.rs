@@ -212,7 +212,8 @@ pub fn compare(dir: &Path) -> Result<Report, String> {
     let key = |r: &HashMap<String, String>, file: &str, cols: &[&str]| -> Result<Vec<String>, String> {
         cols.iter()
             .map(|c| {
-                let v = r.get(*c).ok_or_else(|| format!("{file} has no `{c}` column; is it the output of `rdaa run studies/thesis.rdaa`?"))?;
+                let v =
+                    r.get(*c).ok_or_else(|| format!("{file} has no `{c}` column; is it the output of `rdaa run studies/thesis.rdaa`?"))?;
                 Ok(if *c == "geometry" { v.split('{').next().unwrap_or(v).to_string() } else { v.clone() })
             })
             .collect()

@@ -359,6 +359,37 @@ impl Code {
     }
 }
 
+/// The value an unfused op computes from `slots` (the ops of `Program::lane_code`). None for
+/// the register forms, which only fused code has. Not on a hot path: the reference for
+/// tracing where a value went non-finite.
+pub fn eval(op: &Op, slots: &[f64], atmospheres: &[Atmosphere]) -> Option<f64> {
+    let g = |i: u32| slots[i as usize];
+    Some(match *op {
+        Op::Add(_, a, b) => g(a) + g(b),
+        Op::Sub(_, a, b) => g(a) - g(b),
+        Op::Mul(_, a, b) => g(a) * g(b),
+        Op::Div(_, a, b) => g(a) / g(b),
+        Op::Un(f, _, a) => un(f, g(a)),
+        Op::Bin(f, _, a, b) => bin(f, g(a), g(b)),
+        Op::Select(_, c, t, e) => {
+            if g(c) != 0.0 {
+                g(t)
+            } else {
+                g(e)
+            }
+        }
+        Op::Atmo(_, atm, q, h) => atmospheres[atm as usize].eval(q as usize, g(h)),
+        Op::CmpSelect(f, _, x, y, t, e) => {
+            if compare(f, g(x), g(y)) {
+                g(t)
+            } else {
+                g(e)
+            }
+        }
+        _ => return None,
+    })
+}
+
 /// Points evaluated together by [`Code::run_lanes`]: a slot holds one value per lane, so
 /// every op is dispatched once for `LANES` design points and its loop vectorises.
 pub const LANES: usize = 8;

@@ -134,6 +134,15 @@ pub struct Builder {
     pub diags: Vec<Diagnostic>,
     pub departures: Vec<Departure>,
     pub atmospheres: Vec<Atmosphere>,
+    /// The expression each op of `code` was emitted for, so a run can say which one first
+    /// made a value non-finite.
+    pub spans: [Vec<Option<Span>>; 3],
+    /// The expression being compiled.
+    at: Option<Span>,
+    /// Where each non-finite constant (by its bits) was folded from finite operands.
+    nonfinite_at: HashMap<u64, Span>,
+    /// Constant slots holding a non-finite value, with the expression that made it.
+    pub nonfinite_consts: Vec<(u32, Span)>,
 }
 
 impl Default for Builder {
@@ -154,6 +163,10 @@ impl Builder {
             diags: Vec::new(),
             departures: Vec::new(),
             atmospheres,
+            spans: [Vec::new(), Vec::new(), Vec::new()],
+            at: None,
+            nonfinite_at: HashMap::new(),
+            nonfinite_consts: Vec::new(),
         }
     }
 
@@ -179,7 +192,20 @@ impl Builder {
         self.names.push(format!("{v:?}"));
         let s = (self.init.len() - 1) as u32;
         self.consts.insert(key, s);
+        if let Some(&at) = self.nonfinite_at.get(&key) {
+            self.nonfinite_consts.push((s, at));
+        }
         s
+    }
+
+    /// A folded constant; a non-finite one from finite operands remembers where it was made.
+    fn folded(&mut self, ty: Ty, v: f64, operands: &[f64]) -> Val {
+        if !v.is_finite() && operands.iter().all(|x| x.is_finite()) {
+            if let Some(at) = self.at {
+                self.nonfinite_at.entry(v.to_bits()).or_insert(at);
+            }
+        }
+        Val::constant(ty, v)
     }
 
     /// The slot holding `v` (materialising constants).
@@ -202,6 +228,7 @@ impl Builder {
     fn emit(&mut self, var: Var, op: Op) {
         debug_assert!(var != Var::Const);
         self.code[var as usize - 1].push(op);
+        self.spans[var as usize - 1].push(self.at);
     }
 
     /// The slot of an equal op emitted before, or a new one from `make`.
@@ -217,7 +244,7 @@ impl Builder {
 
     pub fn un(&mut self, f: Un, a: Val, ty: Ty) -> Val {
         if let Operand::Const(x) = a.op {
-            return Val::constant(ty, vm::un(f, x));
+            return self.folded(ty, vm::un(f, x), &[x]);
         }
         let sa = self.slot(a);
         let d = self.memoised(MemoKey::Un(f, sa), a.var, |d| Op::Un(f, d, sa));
@@ -226,7 +253,7 @@ impl Builder {
 
     pub fn bin(&mut self, f: Bin, a: Val, b: Val, ty: Ty) -> Val {
         if let (Operand::Const(x), Operand::Const(y)) = (a.op, b.op) {
-            return Val::constant(ty, vm::bin(f, x, y));
+            return self.folded(ty, vm::bin(f, x, y), &[x, y]);
         }
         let var = a.var.max(b.var);
         let (sa, sb) = (self.slot(a), self.slot(b));
@@ -253,7 +280,8 @@ impl Builder {
     fn atmo(&mut self, atm: usize, q: usize, h: Val) -> Val {
         let ty = Ty::Num(atmosphere::quantity_dim(q));
         if let Some(hv) = h.const_value() {
-            return Val::constant(ty, self.atmospheres[atm].eval(q, hv));
+            let v = self.atmospheres[atm].eval(q, hv);
+            return self.folded(ty, v, &[hv]);
         }
         let sh = self.slot(h);
         let d = self.memoised(MemoKey::Atmo(atm as u16, q as u16, sh), h.var, |d| Op::Atmo(d, atm as u16, q as u16, sh));
@@ -280,6 +308,13 @@ impl Builder {
 
     /// Checks and compiles `e`. `None` when an error was reported (already in `diags`).
     pub fn expr(&mut self, e: &Expr, scope: &Scope) -> Option<Val> {
+        let outer = self.at.replace(e.span);
+        let v = self.expr_here(e, scope);
+        self.at = outer;
+        v
+    }
+
+    fn expr_here(&mut self, e: &Expr, scope: &Scope) -> Option<Val> {
         match &e.kind {
             ExprKind::Number { value, unit, .. } => {
                 let Some(u) = unit else {

@@ -56,6 +56,10 @@ pub struct Program {
     /// The same three lists unfused, for lanes: a fused op's two-level `match` inside the
     /// lane loop would stop it vectorising, while separate ops vectorise.
     pub lane_code: [Code; 3],
+    /// The expression each op of `lane_code` computes (None for ops of no expression).
+    pub op_spans: [Vec<Option<Span>>; 3],
+    /// Constant slots that hold a non-finite value, with the expression that folded to it.
+    pub nonfinite_consts: Vec<(u32, Span)>,
     /// Slot of each leg quantity, in [`LEG_FIELDS`] then [`LEG_FLAGS`] order.
     pub leg_slots: Vec<u32>,
     pub states: Vec<StateSpec>,
@@ -568,7 +572,8 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
     /// fused (the lanes keep the unfused lists).
     fn finish(mut self, g: &GeometryDef, design_inputs: Vec<(String, u32)>) -> (Program, Vec<Departure>) {
         let [design_code, leg_code, mut step_code] = std::mem::take(&mut self.b.code);
-        fold_negated_rates(&mut self.states, &design_code, &leg_code, &mut step_code, &self.outputs);
+        let [design_spans, leg_spans, mut step_spans] = std::mem::take(&mut self.b.spans);
+        fold_negated_rates(&mut self.states, &design_code, &leg_code, (&mut step_code, &mut step_spans), &self.outputs);
         // Slots read outside a code list (by another list, outputs, rates, states) stay stored.
         let mut outside = HashMap::<u32, usize>::new();
         for o in &self.outputs {
@@ -606,6 +611,8 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             leg_code,
             step_code,
             lane_code,
+            op_spans: [design_spans, leg_spans, step_spans],
+            nonfinite_consts: std::mem::take(&mut self.b.nonfinite_consts),
             leg_slots: self.leg_slots,
             states: self.states.into_iter().map(|s| s.0).collect(),
             outputs: self.outputs,
@@ -621,7 +628,13 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
 /// on the step's critical path, same bits. Equal rates share one slot (value numbering), so
 /// every state whose rate is `r` is re-pointed together. Read counts are kept up to date as
 /// ops go, so this is linear in the code and the states.
-fn fold_negated_rates(states: &mut [(StateSpec, Dim, Span)], design: &[Op], leg: &[Op], step: &mut Vec<Op>, outputs: &[OutputSpec]) {
+fn fold_negated_rates(
+    states: &mut [(StateSpec, Dim, Span)],
+    design: &[Op],
+    leg: &[Op],
+    (step, step_spans): (&mut Vec<Op>, &mut Vec<Option<Span>>),
+    outputs: &[OutputSpec],
+) {
     let mut reads: HashMap<u32, usize> = HashMap::new();
     for op in design.iter().chain(leg.iter()).chain(step.iter()) {
         for r in crate::vm::reads(op) {
@@ -666,6 +679,11 @@ fn fold_negated_rates(states: &mut [(StateSpec, Dim, Span)], design: &[Op], leg:
     }
     let mut k = 0;
     step.retain(|_| {
+        k += 1;
+        !removed[k - 1]
+    });
+    let mut k = 0;
+    step_spans.retain(|_| {
         k += 1;
         !removed[k - 1]
     });
