@@ -7,7 +7,7 @@
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashSet};
 
-use petgraph::algo::tarjan_scc;
+use petgraph::algo::kosaraju_scc;
 use petgraph::graph::{DiGraph, NodeIndex};
 
 use crate::check::expr::Scope;
@@ -34,7 +34,9 @@ pub fn order(nodes: &[Node]) -> Result<Vec<usize>, Vec<Diagnostic>> {
         }
     }
     let mut errors = Vec::new();
-    for scc in tarjan_scc(&g) {
+    // Kosaraju's walk is iterative (Tarjan's recursion in petgraph overflowed the stack on a
+    // chain of 20,000 lets).
+    for scc in kosaraju_scc(&g) {
         let self_loop = scc.len() == 1 && g.contains_edge(scc[0], scc[0]);
         if scc.len() > 1 || self_loop {
             let mut members: Vec<usize> = scc.iter().map(|n| g[*n]).collect();

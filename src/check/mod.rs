@@ -88,7 +88,8 @@ impl<'w> Context<'w> {
             });
             cx.mission_index.insert(m.item.name.name.clone(), i);
         }
-        for g in &world.geometries {
+        let covered = geometry::covered(world);
+        for g in world.geometries.iter().filter(|g| !covered.contains(g.item.name.name.as_str())) {
             let mut diags = Vec::new();
             if let Some(def) = geometry::resolve(world, &g.item.name, &[], &mut diags) {
                 let mut b = cx.builder();
