@@ -1,6 +1,12 @@
 //! rdaa: a units-checked study language and engine for the preliminary design of small
 //! rotorcraft UAVs. See ARCHITECTURE.md for the phases and the data flow.
 
+// `!(x <= limit)` is how a check says "fails, and NaN fails too"; `x > limit` would let NaN
+// through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// A `Diagnostic` is returned on cold paths only (bad input); boxing it would buy nothing.
+#![allow(clippy::result_large_err)]
+
 pub mod atmosphere;
 pub mod check;
 pub mod cli;

@@ -41,10 +41,10 @@ impl Ratio {
     pub fn int(n: i32) -> Ratio {
         Ratio { num: n, den: 1 }
     }
-    pub fn add(self, o: Ratio) -> Option<Ratio> {
+    pub fn checked_add(self, o: Ratio) -> Option<Ratio> {
         Ratio::new(self.num as i64 * o.den as i64 + o.num as i64 * self.den as i64, self.den as i64 * o.den as i64)
     }
-    pub fn mul(self, o: Ratio) -> Option<Ratio> {
+    pub fn checked_mul(self, o: Ratio) -> Option<Ratio> {
         Ratio::new(self.num as i64 * o.num as i64, self.den as i64 * o.den as i64)
     }
     pub fn is_zero(self) -> bool {
@@ -97,14 +97,14 @@ impl Dim {
     pub fn mul(&self, o: &Dim) -> Option<Dim> {
         let mut d = Dim::NONE;
         for i in 0..7 {
-            d.0[i] = self.0[i].add(o.0[i])?;
+            d.0[i] = self.0[i].checked_add(o.0[i])?;
         }
         Some(d)
     }
     pub fn pow(&self, e: Ratio) -> Option<Dim> {
         let mut d = Dim::NONE;
         for i in 0..7 {
-            d.0[i] = self.0[i].mul(e)?;
+            d.0[i] = self.0[i].checked_mul(e)?;
         }
         Some(d)
     }

@@ -214,7 +214,7 @@ pub fn compile(b: &mut Builder, g: &GeometryDef, scope: &Scope, design_inputs: &
             sc.poisoned.insert(p.name.name.clone());
             continue;
         }
-        let v = if design_inputs.iter().any(|n| *n == p.name.name) {
+        let v = if design_inputs.contains(&p.name.name) {
             let s = b.input_slot(&format!("geometry.{}", p.name.name), Var::Design);
             b.init[s as usize] = v.const_value().unwrap_or(f64::NAN);
             Val { ty: if v.ty == Ty::Zero { Ty::Num(Dim::NONE) } else { v.ty }, var: Var::Design, op: Operand::Slot(s) }

@@ -97,8 +97,8 @@ pub struct MissionData {
 
 pub fn dim3(e: [i32; 3]) -> Dim {
     let mut d = Dim::NONE;
-    for i in 0..3 {
-        d.0[i] = Ratio::int(e[i]);
+    for (x, k) in d.0.iter_mut().zip(e) {
+        *x = Ratio::int(k);
     }
     d
 }

@@ -39,6 +39,15 @@ pub use pipeline::{OutputSpec, PipelineGraph, Program, StateSpec};
 pub use study::{Case, Study};
 pub use sweep::SweepPlan;
 
+/// A mission named by a study or a sweep.
+pub enum MissionRef {
+    /// Its index in [`Context::missions`].
+    Checked(usize),
+    /// It exists, and its errors were reported when the world was checked.
+    HadErrors,
+    Unknown,
+}
+
 /// What every plan shares, checked once per world: the atmospheres, the missions (derived
 /// into legs), and the diagnostics and departures found so far.
 pub struct Context<'w> {
@@ -113,10 +122,13 @@ impl<'w> Context<'w> {
         expr::Scope { atmospheres: self.atmosphere_names.clone(), ..expr::Scope::default() }
     }
 
-    /// The index in `missions` of mission `name`: `Ok(None)` when it exists but had errors
-    /// (already reported), `Err(())` when there is no such mission.
-    pub fn mission(&self, name: &str) -> Result<Option<usize>, ()> {
-        self.mission_index.get(name).copied().ok_or(())
+    /// What mission `name` is.
+    pub fn mission(&self, name: &str) -> MissionRef {
+        match self.mission_index.get(name) {
+            Some(Some(i)) => MissionRef::Checked(*i),
+            Some(None) => MissionRef::HadErrors,
+            None => MissionRef::Unknown,
+        }
     }
 
     /// Takes the diagnostics and departures of one checked piece.

@@ -420,10 +420,8 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         };
         for m in &self.pipe.members {
             match m {
-                PipelineMember::Rate { name, value } => {
-                    if self.rate(name, value) {
-                        sinks.push((format!("d{}/dt", name.name), reads(value)));
-                    }
+                PipelineMember::Rate { name, value } if self.rate(name, value) => {
+                    sinks.push((format!("d{}/dt", name.name), reads(value)));
                 }
                 PipelineMember::Output { name, reduction, reduction_span, value, unit } => {
                     sinks.push((name.name.clone(), reads(value)));
@@ -602,7 +600,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
                 crate::vm::fuse(lists[k].clone(), &|s| other.get(&s).copied().unwrap_or(0))
             })
             .collect();
-        let [design_code, leg_code, step_code]: [Code; 3] = fused.try_into().ok().expect("three code lists");
+        let Ok([design_code, leg_code, step_code]): Result<[Code; 3], _> = fused.try_into() else { unreachable!("three code lists") };
         let program = Program {
             pipeline: self.pipe.name.name.clone(),
             geometry: g.name.clone(),

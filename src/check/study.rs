@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use crate::check::expr::{closest, Departure};
 use crate::check::mission::{check_step_count, const_expr, MissionData};
 use crate::check::pipeline::{self, OutputSpec, PipelineGraph, Program};
-use crate::check::{geometry, Context};
+use crate::check::{geometry, Context, MissionRef};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast;
 use crate::units::Dim;
@@ -67,14 +67,14 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<Study> {
         let mut mission_idx = Vec::new();
         for m in &run.missions {
             match cx.mission(&m.name) {
-                Ok(Some(i)) => {
+                MissionRef::Checked(i) => {
                     if let Some(dt) = step {
                         check_step_count(&cx.missions[i], dt, m.span, &mut cx.diags);
                     }
                     mission_idx.push(i);
                 }
-                Ok(None) => {} // it had errors, reported when the world was checked
-                Err(()) => {
+                MissionRef::HadErrors => {} // it had errors, reported when the world was checked
+                MissionRef::Unknown => {
                     let names: Vec<String> = world.missions.iter().map(|p| p.item.name.name.clone()).collect();
                     let d = Diagnostic::error("E0476", format!("unknown mission `{}`", m.name)).at(m.span);
                     cx.diags.push(match closest(&m.name, names.iter()) {

@@ -13,7 +13,7 @@ use crate::check::expr::{closest, fits, show_ty, Builder, Operand, Scope, Ty, Va
 use crate::check::geometry::{self, GeometryDef};
 use crate::check::mission::{check_step_count, MissionData};
 use crate::check::pipeline::{self, Program};
-use crate::check::{si_label, source_text, table_path, Context};
+use crate::check::{si_label, source_text, table_path, Context, MissionRef};
 use crate::diag::Diagnostic;
 use crate::syntax::ast::{self, Expr, ExprKind, Sample};
 use crate::units::{Dim, Unit};
@@ -286,14 +286,14 @@ fn header<'w>(cx: &mut Context<'w>, b: &mut Builder, sw: &'w ast::Sweep) -> (Opt
     let mut missions = Vec::new();
     for m in &sw.missions {
         match cx.mission(&m.name) {
-            Ok(Some(i)) => {
+            MissionRef::Checked(i) => {
                 if let Some(dt) = step {
                     check_step_count(&cx.missions[i], dt, m.span, &mut cx.diags);
                 }
                 missions.push(cx.missions[i].clone());
             }
-            Ok(None) => {} // its errors were reported when the world was checked
-            Err(()) => {
+            MissionRef::HadErrors => {} // its errors were reported when the world was checked
+            MissionRef::Unknown => {
                 let names: Vec<String> = world.missions.iter().map(|p| p.item.name.name.clone()).collect();
                 let d = Diagnostic::error("E0476", format!("unknown mission `{}`", m.name)).at(m.span);
                 cx.diags.push(match closest(&m.name, names.iter()) {
