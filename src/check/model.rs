@@ -38,194 +38,236 @@ pub fn inline(
     at: Span,
     varied: &HashMap<String, u32>,
 ) -> Option<HashMap<String, Val>> {
-    let mut scope = Scope { what: "model", ..Scope::default() };
-    let mut declared_out: HashMap<String, (Dim, Span)> = HashMap::new();
-    // Outputs declared in `degC`/`degF`: a plain 0 assigned to one is E0332.
-    let mut offset_out: HashMap<String, (crate::units::Unit, Span)> = HashMap::new();
-    let mut outputs: HashMap<String, Val> = HashMap::new();
-    let mut ok = true;
     let inputs: Vec<&str> = model
         .members
         .iter()
         .filter_map(|m| if let ModelMember::Input { name, .. } = m { Some(name.name.as_str()) } else { None })
         .collect();
-    let input_set: HashSet<&str> = inputs.iter().copied().collect();
-    // Each input's binding: the first, when an input is bound twice (E0431).
-    let mut bound_to: HashMap<&str, &(ast::Ident, Val)> = HashMap::new();
-    for binding @ (name, _) in bindings {
-        if let Some((first, _)) = bound_to.get(name.name.as_str()).copied() {
-            b.error(
-                Diagnostic::error("E0431", format!("input `{}` of `{}` is bound twice", name.name, model.id.name))
-                    .at(name.span)
-                    .note(first.span, "first bound here")
-                    .hint("remove one of the bindings"),
-            );
-            ok = false;
-        }
-        bound_to.entry(name.name.as_str()).or_insert(binding);
-        if !input_set.contains(name.name.as_str()) {
-            let mut d = Diagnostic::error("E0420", format!("model `{}` has no input `{}`", model.id.name, name.name)).at(name.span);
-            let c: Vec<String> = inputs.iter().map(|s| s.to_string()).collect();
-            d = match crate::check::expr::closest(&name.name, c.iter()) {
-                Some(s) => d.hint(format!("did you mean `{s}`?")),
-                None => d.hint(format!("inputs of `{}`: {}", model.id.name, inputs.join(", "))),
-            };
-            b.error(d);
-            ok = false;
-        }
-    }
-    let define = |b: &mut Builder, scope: &mut Scope, name: &ast::Ident, v: Val| {
-        if scope.locals.contains_key(&name.name) {
-            b.error(Diagnostic::error("E0421", format!("`{}` is defined twice in model `{}`", name.name, model.id.name)).at(name.span));
-        }
-        b.name_slot(v, &name.name);
-        scope.locals.insert(name.name.clone(), v);
+    let mut m = Inliner {
+        b,
+        model,
+        at,
+        varied,
+        input_set: inputs.iter().copied().collect(),
+        bound_to: HashMap::new(),
+        scope: Scope { what: "model", ..Scope::default() },
+        declared_out: HashMap::new(),
+        declared_order: Vec::new(),
+        offset_out: HashMap::new(),
+        outputs: HashMap::new(),
+        ok: true,
     };
-    for m in &model.members {
-        'member: {
-            match m {
-                ModelMember::Input { name, unit, default } => {
-                    let Some(u) = b.unit(unit) else {
-                        ok = false;
-                        break 'member;
-                    };
-                    let bound = bound_to.get(name.name.as_str()).copied();
-                    let v = match (bound, default) {
-                        (Some((n, v)), _) => {
-                            plain_zero_in_offset_unit(b, &v.ty, &u, n.span, unit.span);
-                            if !fits(&v.ty, &u.dim) {
-                                b.error(
-                                Diagnostic::error("E0422", format!("input `{}` of `{}` expects {}, the binding is {}", name.name, model.id.name, u.dim, show_ty(&v.ty)))
-                                    .at(n.span)
-                                    .label(format!("bound to {}", show_ty(&v.ty)))
-                                    .note(unit.span, format!("declared {}", u.dim))
-                                    .hint("convert the bound value, or if the mismatch is deliberate write `(...) as UNIT because \"reason\"`"),
-                            );
-                                ok = false;
-                                break 'member;
-                            }
-                            Val { ty: Ty::Num(u.dim), ..*v }
-                        }
-                        (None, Some(_)) if varied.contains_key(&name.name) => {
-                            Val { ty: Ty::Num(u.dim), var: Var::Design, op: Operand::Slot(varied[&name.name]) }
-                        }
-                        (None, Some(def)) => {
-                            let Some(v) = b.expr(def, &Scope { what: "model", ..Scope::default() }) else {
-                                ok = false;
-                                break 'member;
-                            };
-                            plain_zero_in_offset_unit(b, &v.ty, &u, def.span, unit.span);
-                            if !fits(&v.ty, &u.dim) {
-                                b.error(
-                                    Diagnostic::error(
-                                        "E0423",
-                                        format!("the default of input `{}` is {}, declared {}", name.name, show_ty(&v.ty), u.dim),
-                                    )
-                                    .at(def.span),
-                                );
-                                ok = false;
-                                break 'member;
-                            }
-                            Val { ty: Ty::Num(u.dim), ..v }
-                        }
-                        (None, None) => {
-                            b.error(
-                                Diagnostic::error("E0424", format!("input `{}` of model `{}` is not bound", name.name, model.id.name))
-                                    .at(at)
-                                    .label("in this stage")
-                                    .note(name.span, format!("input declared here ({})", u.dim))
-                                    .hint(format!("add `{} = <expression>` to the stage's bindings", name.name)),
-                            );
-                            ok = false;
-                            break 'member;
-                        }
-                    };
-                    define(b, &mut scope, name, v);
-                }
-                ModelMember::Output { name, unit } => {
-                    if let Some(u) = b.unit(unit) {
-                        if u.offset != 0.0 {
-                            offset_out.insert(name.name.clone(), (u, unit.span));
-                        }
-                        if declared_out.insert(name.name.clone(), (u.dim, name.span)).is_some() {
-                            b.error(Diagnostic::error("E0425", format!("output `{}` is declared twice", name.name)).at(name.span));
-                        }
-                    } else {
-                        ok = false;
-                    }
-                }
-                ModelMember::Let { name, unit, value } => {
-                    let Some(v) = b.expr(value, &scope).and_then(|v| declared_let(b, name, unit.as_ref(), value, v)) else {
-                        ok = false;
-                        break 'member;
-                    };
-                    define(b, &mut scope, name, v);
-                }
-                ModelMember::Assign { name, value } => {
-                    let Some(&(dim, _)) = declared_out.get(&name.name) else {
-                        let msg = if input_set.contains(name.name.as_str()) {
-                            format!("`{}` is an input of `{}` and cannot be assigned", name.name, model.id.name)
-                        } else {
-                            format!("`{}` is not a declared output of `{}`", name.name, model.id.name)
-                        };
-                        b.error(
-                            Diagnostic::error("E0427", msg)
-                                .at(name.span)
-                                .hint(format!("declare it first with `out {}: <unit>`, or use `let` for a local value", name.name)),
-                        );
-                        ok = false;
-                        break 'member;
-                    };
-                    let Some(v) = b.expr(value, &scope) else {
-                        ok = false;
-                        break 'member;
-                    };
-                    if let Some((u, at)) = offset_out.get(&name.name) {
-                        plain_zero_in_offset_unit(b, &v.ty, u, value.span, *at);
-                    }
-                    if !fits(&v.ty, &dim) {
-                        b.error(
-                            Diagnostic::error(
-                                "E0428",
-                                format!("output `{}` is declared {} but is assigned {}", name.name, dim, show_ty(&v.ty)),
-                            )
-                            .at(value.span)
-                            .label(format!("this is {}", show_ty(&v.ty)))
-                            .note(declared_out[&name.name].1, format!("declared {dim}"))
-                            .hint(
-                                "fix the formula, or if the printed model really mixes dimensions write `(...) as UNIT because \"reason\"`",
-                            ),
-                        );
-                        ok = false;
-                        break 'member;
-                    }
-                    if outputs.contains_key(&name.name) {
-                        b.error(Diagnostic::error("E0429", format!("output `{}` is assigned twice", name.name)).at(name.span));
-                    }
-                    let v = Val { ty: Ty::Num(dim), ..v };
-                    outputs.insert(name.name.clone(), v);
-                    define(b, &mut scope, name, v);
-                }
+    m.check_bindings(bindings, &inputs);
+    for member in &model.members {
+        let name = match member {
+            ModelMember::Input { name, unit, default } => m.input(name, unit, default.as_ref()).map(|v| (name, v)),
+            ModelMember::Output { name, unit } => {
+                m.output(name, unit);
+                None
             }
-        }
-        // A definition that failed poisons its name, so its uses add no follow-on errors.
-        if let ModelMember::Input { name, .. } | ModelMember::Let { name, .. } | ModelMember::Assign { name, .. } = m {
-            if !scope.locals.contains_key(&name.name) {
-                scope.poisoned.insert(name.name.clone());
+            ModelMember::Let { name, unit, value } => m.let_(name, unit.as_ref(), value).map(|v| (name, v)),
+            ModelMember::Assign { name, value } => m.assign(name, value).map(|v| (name, v)),
+        };
+        match (name, member) {
+            (Some((name, v)), _) => m.define(name, v),
+            (None, ModelMember::Output { .. }) => {}
+            // A definition that failed poisons its name, so its uses add no follow-on errors.
+            (None, ModelMember::Input { name, .. } | ModelMember::Let { name, .. } | ModelMember::Assign { name, .. }) => {
+                m.ok = false;
+                if !m.scope.locals.contains_key(&name.name) {
+                    m.scope.poisoned.insert(name.name.clone());
+                }
             }
         }
     }
-    for (n, (_, span)) in &declared_out {
-        if !outputs.contains_key(n) && ok {
-            b.error(
-                Diagnostic::error("E0430", format!("output `{n}` of model `{}` is never assigned", model.id.name))
-                    .at(*span)
-                    .hint(format!("add `{n} = <expression>`")),
+    m.unassigned_outputs();
+    m.ok.then_some(m.outputs)
+}
+
+/// One model being inlined.
+struct Inliner<'a, 'm> {
+    b: &'a mut Builder,
+    model: &'m ast::Model,
+    /// The stage that uses the model.
+    at: Span,
+    varied: &'a HashMap<String, u32>,
+    input_set: HashSet<&'m str>,
+    /// Each input's binding: the first, when an input is bound twice (E0431).
+    bound_to: HashMap<&'a str, &'a (ast::Ident, Val)>,
+    scope: Scope,
+    declared_out: HashMap<String, (Dim, Span)>,
+    declared_order: Vec<String>,
+    /// Outputs declared in `degC`/`degF`: a plain 0 assigned to one is E0332.
+    offset_out: HashMap<String, (crate::units::Unit, Span)>,
+    outputs: HashMap<String, Val>,
+    ok: bool,
+}
+
+impl<'a, 'm> Inliner<'a, 'm> {
+    fn check_bindings(&mut self, bindings: &'a [(ast::Ident, Val)], inputs: &[&str]) {
+        let model = &self.model.id.name;
+        for binding @ (name, _) in bindings {
+            if let Some((first, _)) = self.bound_to.get(name.name.as_str()).copied() {
+                self.b.error(
+                    Diagnostic::error("E0431", format!("input `{}` of `{model}` is bound twice", name.name))
+                        .at(name.span)
+                        .note(first.span, "first bound here")
+                        .hint("remove one of the bindings"),
+                );
+                self.ok = false;
+            }
+            self.bound_to.entry(name.name.as_str()).or_insert(binding);
+            if !self.input_set.contains(name.name.as_str()) {
+                let d = Diagnostic::error("E0420", format!("model `{model}` has no input `{}`", name.name)).at(name.span);
+                let c: Vec<String> = inputs.iter().map(|s| s.to_string()).collect();
+                self.b.error(match crate::check::expr::closest(&name.name, c.iter()) {
+                    Some(s) => d.hint(format!("did you mean `{s}`?")),
+                    None => d.hint(format!("inputs of `{model}`: {}", inputs.join(", "))),
+                });
+                self.ok = false;
+            }
+        }
+    }
+
+    fn define(&mut self, name: &ast::Ident, v: Val) {
+        if self.scope.locals.contains_key(&name.name) {
+            self.b.error(
+                Diagnostic::error("E0421", format!("`{}` is defined twice in model `{}`", name.name, self.model.id.name)).at(name.span),
             );
-            ok = false;
+        }
+        self.b.name_slot(v, &name.name);
+        self.scope.locals.insert(name.name.clone(), v);
+    }
+
+    /// An input: its binding, a swept slot, or its default.
+    fn input(&mut self, name: &ast::Ident, unit: &ast::UnitExpr, default: Option<&Expr>) -> Option<Val> {
+        let b = &mut *self.b;
+        let u = b.unit(unit)?;
+        let model = &self.model.id.name;
+        match (self.bound_to.get(name.name.as_str()).copied(), default) {
+            (Some((n, v)), _) => {
+                plain_zero_in_offset_unit(b, &v.ty, &u, n.span, unit.span);
+                if !fits(&v.ty, &u.dim) {
+                    b.error(
+                        Diagnostic::error(
+                            "E0422",
+                            format!("input `{}` of `{model}` expects {}, the binding is {}", name.name, u.dim, show_ty(&v.ty)),
+                        )
+                        .at(n.span)
+                        .label(format!("bound to {}", show_ty(&v.ty)))
+                        .note(unit.span, format!("declared {}", u.dim))
+                        .hint("convert the bound value, or if the mismatch is deliberate write `(...) as UNIT because \"reason\"`"),
+                    );
+                    return None;
+                }
+                Some(Val { ty: Ty::Num(u.dim), ..*v })
+            }
+            (None, Some(_)) if self.varied.contains_key(&name.name) => {
+                Some(Val { ty: Ty::Num(u.dim), var: Var::Design, op: Operand::Slot(self.varied[&name.name]) })
+            }
+            (None, Some(def)) => {
+                let v = b.expr(def, &Scope { what: "model", ..Scope::default() })?;
+                plain_zero_in_offset_unit(b, &v.ty, &u, def.span, unit.span);
+                if !fits(&v.ty, &u.dim) {
+                    b.error(
+                        Diagnostic::error(
+                            "E0423",
+                            format!("the default of input `{}` is {}, declared {}", name.name, show_ty(&v.ty), u.dim),
+                        )
+                        .at(def.span),
+                    );
+                    return None;
+                }
+                Some(Val { ty: Ty::Num(u.dim), ..v })
+            }
+            (None, None) => {
+                b.error(
+                    Diagnostic::error("E0424", format!("input `{}` of model `{model}` is not bound", name.name))
+                        .at(self.at)
+                        .label("in this stage")
+                        .note(name.span, format!("input declared here ({})", u.dim))
+                        .hint(format!("add `{} = <expression>` to the stage's bindings", name.name)),
+                );
+                None
+            }
         }
     }
-    ok.then_some(outputs)
+
+    fn output(&mut self, name: &ast::Ident, unit: &ast::UnitExpr) {
+        let Some(u) = self.b.unit(unit) else {
+            self.ok = false;
+            return;
+        };
+        if u.offset != 0.0 {
+            self.offset_out.insert(name.name.clone(), (u, unit.span));
+        }
+        if self.declared_out.insert(name.name.clone(), (u.dim, name.span)).is_some() {
+            self.b.error(Diagnostic::error("E0425", format!("output `{}` is declared twice", name.name)).at(name.span));
+        } else {
+            self.declared_order.push(name.name.clone());
+        }
+    }
+
+    fn let_(&mut self, name: &ast::Ident, unit: Option<&ast::UnitExpr>, value: &Expr) -> Option<Val> {
+        let v = self.b.expr(value, &self.scope)?;
+        declared_let(self.b, name, unit, value, v)
+    }
+
+    fn assign(&mut self, name: &ast::Ident, value: &Expr) -> Option<Val> {
+        let model = &self.model.id.name;
+        let Some(&(dim, declared)) = self.declared_out.get(&name.name) else {
+            let msg = if self.input_set.contains(name.name.as_str()) {
+                format!("`{}` is an input of `{model}` and cannot be assigned", name.name)
+            } else {
+                format!("`{}` is not a declared output of `{model}`", name.name)
+            };
+            self.b.error(
+                Diagnostic::error("E0427", msg)
+                    .at(name.span)
+                    .hint(format!("declare it first with `out {}: <unit>`, or use `let` for a local value", name.name)),
+            );
+            return None;
+        };
+        let b = &mut *self.b;
+        let v = b.expr(value, &self.scope)?;
+        if let Some((u, at)) = self.offset_out.get(&name.name) {
+            plain_zero_in_offset_unit(b, &v.ty, u, value.span, *at);
+        }
+        if !fits(&v.ty, &dim) {
+            b.error(
+                Diagnostic::error("E0428", format!("output `{}` is declared {} but is assigned {}", name.name, dim, show_ty(&v.ty)))
+                    .at(value.span)
+                    .label(format!("this is {}", show_ty(&v.ty)))
+                    .note(declared, format!("declared {dim}"))
+                    .hint("fix the formula, or if the printed model really mixes dimensions write `(...) as UNIT because \"reason\"`"),
+            );
+            return None;
+        }
+        if self.outputs.contains_key(&name.name) {
+            b.error(Diagnostic::error("E0429", format!("output `{}` is assigned twice", name.name)).at(name.span));
+        }
+        let v = Val { ty: Ty::Num(dim), ..v };
+        self.outputs.insert(name.name.clone(), v);
+        Some(v)
+    }
+
+    /// E0430 for each declared output never assigned, in declaration order, when nothing
+    /// else failed (a failed assignment already said why).
+    fn unassigned_outputs(&mut self) {
+        if !self.ok {
+            return;
+        }
+        for n in &self.declared_order {
+            if !self.outputs.contains_key(n) {
+                self.b.error(
+                    Diagnostic::error("E0430", format!("output `{n}` of model `{}` is never assigned", self.model.id.name))
+                        .at(self.declared_out[n].1)
+                        .hint(format!("add `{n} = <expression>`")),
+                );
+                self.ok = false;
+            }
+        }
+    }
 }
 
 /// Checks a model on its own, with every input an unknown per-step value; the builder keeps
