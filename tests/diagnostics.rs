@@ -221,3 +221,310 @@ fn header_parser() {
     assert!(parse_header("// expect: E0315 at 7:12\nmodel").is_err());
     assert!(parse_header("// expect: X1 at 7:12\n// why: x").is_err());
 }
+
+// ---------------------------------------------------------------- command-line fixtures
+
+const CLI_FIXTURES: &str = "tests/fixtures/cli";
+
+/// A `tests/fixtures/cli/*.rdaa` header: `// args:`, `// exit:`, then the `// expect:` and
+/// `// why:` lines of the other fixtures (see `tests/fixtures/cli/README.md`).
+#[derive(Debug, PartialEq)]
+struct CliCase {
+    args: Vec<String>,
+    exit: i32,
+    expects: Vec<Expect>,
+}
+
+fn parse_cli_header(text: &str) -> Result<CliCase, String> {
+    let mut lines = text.lines().map(|l| l.trim_end_matches('\r'));
+    let args = lines.next().and_then(|l| l.strip_prefix("// args:")).ok_or("the first line must be `// args: ...`")?;
+    let args: Vec<String> = args.split_whitespace().map(str::to_string).collect();
+    if !args.iter().any(|a| a == "FILE") {
+        return Err("`// args:` must name the fixture as FILE".into());
+    }
+    let exit = lines
+        .next()
+        .and_then(|l| l.strip_prefix("// exit:"))
+        .and_then(|c| c.trim().parse().ok())
+        .ok_or("the second line must be `// exit: CODE`")?;
+    let rest: Vec<&str> = lines.collect();
+    Ok(CliCase { args, exit, expects: parse_header(&rest.join("\n"))? })
+}
+
+/// The codes and primary positions of rendered diagnostics: each `error[E....]` or
+/// `warning[E....]` line, and the `--> file:LINE:COL` line right below it, if any.
+fn rendered_expects(text: &str) -> Vec<Expect> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let Some(rest) = line.strip_prefix("error[").or_else(|| line.strip_prefix("warning[")) else { continue };
+        let Some((code, _)) = rest.split_once("]:") else { continue };
+        let at = lines.get(i + 1).and_then(|l| l.trim_start().strip_prefix("--> ")).and_then(|loc| {
+            let (rest, col) = loc.rsplit_once(':')?;
+            let (_, line) = rest.rsplit_once(':')?;
+            Some((line.parse().ok()?, col.parse().ok()?))
+        });
+        out.push(Expect { code: code.to_string(), at });
+    }
+    out
+}
+
+fn rdaa_files(dir: &str) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{dir}: {e}"))
+        .map(|e| e.expect("readable directory entry").path())
+        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "rdaa"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// Runs one command-line fixture; returns what went wrong, if anything.
+fn run_cli_fixture(path: &Path) -> Vec<String> {
+    let name = path.file_stem().unwrap().to_string_lossy().to_string();
+    let case = match parse_cli_header(&String::from_utf8_lossy(&std::fs::read(path).unwrap())) {
+        Ok(c) => c,
+        Err(msg) => return vec![format!("{name}: {msg}")],
+    };
+    let out_dir = tempfile::tempdir().unwrap();
+    let args: Vec<std::ffi::OsString> = case
+        .args
+        .iter()
+        .map(|a| match a.as_str() {
+            "FILE" => path.as_os_str().to_owned(),
+            "OUT" => out_dir.path().as_os_str().to_owned(),
+            _ => a.into(),
+        })
+        .collect();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rdaa"))
+        .args(&args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env_remove(loader::MODELS_ENV)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let mut failures = Vec::new();
+    if out.status.code() != Some(case.exit) {
+        failures.push(format!("{name}: expected exit {}, got {:?}\n{stderr}", case.exit, out.status.code()));
+    }
+    if !out.stdout.is_empty() {
+        failures.push(format!("{name}: stdout must be empty, got {:?}", String::from_utf8_lossy(&out.stdout)));
+    }
+    if std::fs::read_dir(out_dir.path()).unwrap().next().is_some() {
+        failures.push(format!("{name}: the command wrote into OUT although it failed"));
+    }
+    let got = rendered_expects(&stderr);
+    if got != case.expects {
+        let show = |v: &[Expect]| v.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(", ");
+        failures.push(format!("{name}: expected [{}], got [{}]", show(&case.expects), show(&got)));
+    }
+    let text = normalise(&stderr).replace(&out_dir.path().display().to_string(), "[OUT]");
+    let snap = catch_unwind(AssertUnwindSafe(|| {
+        insta::with_settings!({
+            snapshot_path => "../snapshots/diagnostics/cli",
+            prepend_module_to_snapshot => false,
+            omit_expression => true,
+            input_file => path,
+        }, {
+            insta::assert_snapshot!(name.as_str(), text);
+        });
+    }));
+    if snap.is_err() {
+        failures.push(format!("{name}: stderr differs from snapshots/diagnostics/cli/{name}.snap"));
+    }
+    failures
+}
+
+#[test]
+fn cli_fixtures() {
+    let files = rdaa_files(CLI_FIXTURES);
+    assert!(files.len() >= 6, "expected at least 6 fixtures in {CLI_FIXTURES}, found {}", files.len());
+    let failures: Vec<String> = files.iter().flat_map(|p| run_cli_fixture(p)).collect();
+    assert!(failures.is_empty(), "{} command-line fixture checks failed:\n  {}", failures.len(), failures.join("\n  "));
+}
+
+#[test]
+fn cli_header_parser() {
+    let c = parse_cli_header("// args: sweep FILE --out OUT\n// exit: 1\n// expect: E0602\n// why: x\n").unwrap();
+    assert_eq!(c.args, ["sweep", "FILE", "--out", "OUT"]);
+    assert_eq!(c.exit, 1);
+    assert_eq!(c.expects, vec![Expect { code: "E0602".into(), at: None }]);
+    assert!(parse_cli_header("// exit: 1\n// expect: E0602\n// why: x\n").is_err(), "args are required");
+    assert!(parse_cli_header("// args: check\n// exit: 1\n// expect: E0602\n// why: x\n").is_err(), "FILE is required");
+    assert!(parse_cli_header("// args: check FILE\n// exit: one\n// expect: E0602\n// why: x\n").is_err());
+    assert!(parse_cli_header("// args: check FILE\n// exit: 1\n// why: x\n").is_err(), "an expectation is required");
+}
+
+#[test]
+fn rendered_expects_reads_codes_and_primary_positions() {
+    let text = "error[E0207]: model module `a.b` is found in more than one folder\n  --> x/y.rdaa:7:5\n    |\n\
+                error[E0604]: no sweep named `gird`\n\nwarning[E0999]: w\n  --> C:/z.rdaa:12:30\n  --> other.rdaa:1:1\n";
+    assert_eq!(
+        rendered_expects(text),
+        vec![
+            Expect { code: "E0207".into(), at: Some((7, 5)) },
+            Expect { code: "E0604".into(), at: None },
+            Expect { code: "E0999".into(), at: Some((12, 30)) },
+        ]
+    );
+}
+
+// ---------------------------------------------------------------- every code has a fixture
+
+/// Codes no fixture can reach, each with the reason. `every_error_code_has_a_fixture` fails
+/// when one of them is reached by a fixture or is no longer in `src/`, so the list cannot rot.
+const UNREACHABLE: &[(&str, &str)] = &[
+    ("E0001", "internal error: the parser thread panicked, or a pipeline output failed without a diagnostic"),
+    (
+        "E0002",
+        "files over 8 MiB are refused when read (E0201, E0205) before the parser sees them; only library callers \
+         of `loader::load_text` reach it (`source_text_over_the_size_limit`)",
+    ),
+    (
+        "E0005",
+        "pest's call limit (20,000,000): the grammar backtracks linearly, so only multi-megabyte input reaches it \
+         (a valid item followed by a 5 MB comment, which issue 8 lists as a defect); too large for a fixture",
+    ),
+    ("E0601", "sweep levels are checked with no names in scope and constants fold, so a level is always a constant"),
+    ("E0606", "the grammar requires a mission after `over`, and a sweep without `run` is E0605"),
+];
+
+/// Every `"E0nnn"` string literal in `src/**/*.rs`, with the first place it occurs.
+fn codes_in_src() -> std::collections::BTreeMap<String, String> {
+    fn walk(dir: &Path, out: &mut std::collections::BTreeMap<String, String>) {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        entries.sort();
+        for p in entries {
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let text = std::fs::read_to_string(&p).unwrap();
+                for (n, line) in text.lines().enumerate() {
+                    for code in quoted_codes(line) {
+                        let shown = p.strip_prefix(env!("CARGO_MANIFEST_DIR")).unwrap_or(&p).display().to_string();
+                        out.entry(code).or_insert_with(|| format!("{}:{}", shown.trim_start_matches('/'), n + 1));
+                    }
+                }
+            }
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut out);
+    out
+}
+
+/// The `"E0nnn"` literals on one line.
+fn quoted_codes(line: &str) -> Vec<String> {
+    let b = line.as_bytes();
+    (0..b.len().saturating_sub(6))
+        .filter(|&i| {
+            b[i] == b'"' && b[i + 1] == b'E' && b[i + 2] == b'0' && b[i + 3..i + 6].iter().all(u8::is_ascii_digit) && b[i + 6] == b'"'
+        })
+        .map(|i| line[i + 1..i + 6].to_string())
+        .collect()
+}
+
+/// Every code that some fixture's header expects, with the first fixture expecting it.
+fn codes_in_fixtures() -> std::collections::BTreeMap<String, String> {
+    let mut out = std::collections::BTreeMap::new();
+    for path in rdaa_files(FIXTURES).into_iter().chain(rdaa_files(CLI_FIXTURES)) {
+        // Some fixtures hold NUL bytes or invalid UTF-8 after the header.
+        let text = String::from_utf8_lossy(&std::fs::read(&path).unwrap()).to_string();
+        for line in text.lines() {
+            if let Some(rest) = line.strip_prefix("// expect:") {
+                let code = rest.trim().split(' ').next().unwrap_or("").to_string();
+                out.entry(code).or_insert_with(|| path.file_name().unwrap().to_string_lossy().to_string());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_error_code_has_a_fixture() {
+    let src = codes_in_src();
+    let fixtures = codes_in_fixtures();
+    assert!(src.len() >= 100, "found only {} codes in src/: is the scan broken?", src.len());
+    let mut failures = Vec::new();
+    for (code, at) in &src {
+        let allowed = UNREACHABLE.iter().any(|(c, _)| c == code);
+        if !allowed && !fixtures.contains_key(code) {
+            failures.push(format!("{code} (emitted at {at}) has no fixture expecting it"));
+        }
+    }
+    for (code, reason) in UNREACHABLE {
+        if let Some(f) = fixtures.get(*code) {
+            failures.push(format!("{code} is listed as unreachable ({reason}), but fixture {f} reaches it: drop it from the list"));
+        }
+        if !src.contains_key(*code) {
+            failures.push(format!("{code} is listed as unreachable but is no longer in src/: drop it from the list"));
+        }
+    }
+    for (code, f) in &fixtures {
+        if !src.contains_key(code) {
+            failures.push(format!("fixture {f} expects {code}, which src/ never emits"));
+        }
+    }
+    assert!(failures.is_empty(), "{} problems:\n  {}", failures.len(), failures.join("\n  "));
+}
+
+#[test]
+fn quoted_codes_finds_only_code_literals() {
+    assert_eq!(quoted_codes(r#"Diagnostic::error("E0316", "x").or("E0001")"#), ["E0316", "E0001"]);
+    assert!(quoted_codes(r#"// E0316 and "E1234" and "E031" and "E03166""#).is_empty());
+}
+
+/// `grammar/GRAMMAR.md`'s table of error codes lists exactly the codes in `src/`, in order;
+/// a code that is no longer emitted may stay only as "(retired ...)".
+#[test]
+fn grammar_lists_every_error_code() {
+    let grammar = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("grammar/GRAMMAR.md")).unwrap();
+    let table = grammar.split("### Error codes").nth(1).expect("GRAMMAR.md has an `### Error codes` section");
+    let mut listed: Vec<(String, String)> = Vec::new();
+    for line in table.lines().skip_while(|l| !l.starts_with('|')).take_while(|l| l.starts_with('|')) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() > 2 && cells[1].len() == 5 && cells[1].starts_with('E') {
+            listed.push((cells[1].to_string(), cells[2].to_string()));
+        }
+    }
+    let src = codes_in_src();
+    let mut failures = Vec::new();
+    for code in src.keys() {
+        if !listed.iter().any(|(c, _)| c == code) {
+            failures.push(format!("{code} is emitted in src/ but missing from GRAMMAR.md's error codes"));
+        }
+    }
+    for (code, meaning) in &listed {
+        if !src.contains_key(code) && !meaning.starts_with("(retired") {
+            failures.push(format!("GRAMMAR.md lists {code}, which src/ no longer emits: mark it `(retired ...)`"));
+        }
+        if listed.iter().filter(|(c, _)| c == code).count() > 1 {
+            failures.push(format!("GRAMMAR.md lists {code} more than once"));
+        }
+    }
+    let codes: Vec<&str> = listed.iter().map(|(c, _)| c.as_str()).collect();
+    let mut sorted = codes.clone();
+    sorted.sort();
+    sorted.dedup();
+    if codes != sorted {
+        failures.push("GRAMMAR.md's error codes are not in order".into());
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// E0002 is reached only through the library: files over the limit are refused when read.
+#[test]
+fn source_text_over_the_size_limit() {
+    let text = format!("geometry g {{ mass = 1 kg }}\n//{}\n", "x".repeat(8 << 20));
+    let (_world, diags) = loader::load_text("big.rdaa", &text, &SearchPath::default());
+    assert_eq!(diags.iter().map(|d| d.code).collect::<Vec<_>>(), ["E0002"], "{diags:?}");
+    assert!(diags[0].message.contains("too large"), "message: {}", diags[0].message);
+
+    // The same text in a file stops at reading, with the file named.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big.rdaa");
+    std::fs::write(&path, &text).unwrap();
+    let (world, diags) = check(&path);
+    assert!(world.root_file.is_none());
+    assert_eq!(diags.iter().map(|d| d.code).collect::<Vec<_>>(), ["E0201"], "{diags:?}");
+}
