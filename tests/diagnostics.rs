@@ -14,6 +14,11 @@
 //! `INSTA_UPDATE=always cargo test --test diagnostics`, then read every changed one.
 //! Files imported by fixtures live in `tests/fixtures/errors/support/` (not fixtures).
 //! Run with `RDAA_MODELS` unset: 033 snapshots the model search path.
+//!
+//! Errors that only the command line gives have fixtures in `tests/fixtures/cli/`, run
+//! through the binary (header: `// args:`, `// exit:`, then as above; see its README).
+//! `every_error_code_has_a_fixture` keeps the two sets complete: a new `"E0nnn"` in `src/`
+//! needs a fixture that expects it, or an entry in `UNREACHABLE` with the reason.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
