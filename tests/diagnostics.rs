@@ -432,7 +432,8 @@ fn quoted_codes(line: &str) -> Vec<String> {
 /// Every code that some fixture's header expects, with the first fixture expecting it.
 fn codes_in_fixtures() -> std::collections::BTreeMap<String, String> {
     let mut out = std::collections::BTreeMap::new();
-    for path in rdaa_files(FIXTURES).into_iter().chain(rdaa_files(CLI_FIXTURES)) {
+    // tests/finite.rs runs the fixtures of run-time errors (E0480), in the same header form.
+    for path in rdaa_files(FIXTURES).into_iter().chain(rdaa_files(CLI_FIXTURES)).chain(rdaa_files("tests/fixtures/finite")) {
         // Some fixtures hold NUL bytes or invalid UTF-8 after the header.
         let text = String::from_utf8_lossy(&std::fs::read(&path).unwrap()).to_string();
         for line in text.lines() {

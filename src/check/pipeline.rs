@@ -170,6 +170,8 @@ struct PipelineCompiler<'c, 'w> {
     states: Vec<(StateSpec, Dim, Span)>,
     state_index: HashMap<String, usize>,
     outputs: Vec<OutputSpec>,
+    /// A stage was skipped because its module failed to load: the loader said why.
+    reported_by_loader: bool,
 }
 
 impl<'c, 'w> PipelineCompiler<'c, 'w> {
@@ -184,6 +186,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             states: Vec::new(),
             state_index: HashMap::new(),
             outputs: Vec::new(),
+            reported_by_loader: false,
         }
     }
 
@@ -379,7 +382,9 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         let Some(model) = self.cx.world.models.get(&module.name) else {
             // A module that failed to load was reported by the loader; one never named by a
             // `use` needs one.
-            if !self.cx.world.uses.contains(&module.name) {
+            if self.cx.world.uses.contains(&module.name) {
+                self.reported_by_loader = true;
+            } else {
                 self.b.error(
                     Diagnostic::error("E0444", format!("model `{}` is not loaded", module.name))
                         .at(module.span)
@@ -544,7 +549,8 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         // Every declared output must have compiled, or an error must say why (a failure that
         // reported nothing would silently drop a column).
         let declared = self.pipe.members.iter().filter(|m| matches!(m, PipelineMember::Output { .. })).count();
-        if self.b.diags.is_empty() && self.outputs.len() != declared {
+        let reported = !self.b.diags.is_empty() || self.reported_by_loader;
+        if !reported && self.outputs.len() != declared {
             self.b.error(
                 Diagnostic::error(
                     "E0001",
@@ -557,7 +563,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
                 .at(self.pipe.name.span),
             );
         }
-        if self.outputs.is_empty() && self.b.diags.is_empty() {
+        if self.outputs.is_empty() && !reported {
             self.b.error(
                 Diagnostic::error("E0452", format!("pipeline `{}` has no outputs", self.pipe.name.name))
                     .at(self.pipe.name.span)
