@@ -75,12 +75,13 @@ pub fn resolve<'w>(
     let mut params: Vec<Param<'w>> = Vec::new();
     let mut index: HashMap<&str, usize> = HashMap::new();
     for g in chain.iter().rev() {
-        let mut seen: HashSet<&str> = HashSet::new();
+        let mut seen: HashMap<&str, Span> = HashMap::new();
         for p in &g.item.params {
-            if !seen.insert(p.name.name.as_str()) {
+            if let Some(first) = seen.insert(p.name.name.as_str(), p.name.span) {
                 diags.push(
                     Diagnostic::error("E0413", format!("parameter `{}` is defined twice in geometry `{}`", p.name.name, g.item.name.name))
-                        .at(p.name.span),
+                        .at(p.name.span)
+                        .note(first, "first defined here"),
                 );
             }
             put(&mut params, &mut index, p);

@@ -245,6 +245,7 @@ impl<'a, 'm> Inliner<'a, 'm> {
         }
         if self.outputs.contains_key(&name.name) {
             b.error(Diagnostic::error("E0429", format!("output `{}` is assigned twice", name.name)).at(name.span));
+            return None; // and not defined a second time (no E0421 on top)
         }
         let v = Val { ty: Ty::Num(dim), ..v };
         self.outputs.insert(name.name.clone(), v);

@@ -170,6 +170,8 @@ struct PipelineCompiler<'c, 'w> {
     states: Vec<(StateSpec, Dim, Span)>,
     state_index: HashMap<String, usize>,
     outputs: Vec<OutputSpec>,
+    /// Where each state's rate is declared.
+    rate_spans: HashMap<usize, Span>,
     /// A stage was skipped because its module failed to load: the loader said why.
     reported_by_loader: bool,
 }
@@ -186,6 +188,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             states: Vec::new(),
             state_index: HashMap::new(),
             outputs: Vec::new(),
+            rate_spans: HashMap::new(),
             reported_by_loader: false,
         }
     }
@@ -349,7 +352,10 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             {
                 self.b.error(
                     Diagnostic::error("E0454", format!("a {} cannot be named `{}`", n.kind, n.name))
-                        .at(n.span)
+                        .at(match members[i] {
+                            PipelineMember::Stage { name, .. } => name.span,
+                            _ => n.span,
+                        })
                         .hint("`leg`, `geometry`, `state` and atmosphere names are taken: `leg.speed` must keep meaning the leg"),
                 );
             }
@@ -417,7 +423,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
     /// Rates and outputs read everything above. Returns the graph's sinks.
     fn rates_and_outputs(&mut self, node_index: &HashMap<&str, usize>) -> Vec<(String, Vec<usize>)> {
         let mut sinks = Vec::new();
-        let mut output_names: HashSet<String> = HashSet::new();
+        let mut output_names: HashMap<String, Span> = HashMap::new();
         let reads = |value: &Expr| -> Vec<usize> {
             let mut r = Vec::new();
             refs(value, &mut r);
@@ -431,8 +437,12 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
                 PipelineMember::Output { name, reduction, reduction_span, value, unit } => {
                     sinks.push((name.name.clone(), reads(value)));
                     let Some(o) = self.output(name, *reduction, *reduction_span, value, unit.as_ref()) else { continue };
-                    if !output_names.insert(o.name.clone()) {
-                        self.b.error(Diagnostic::error("E0451", format!("output `{}` is defined twice", name.name)).at(name.span));
+                    if let Some(first) = output_names.insert(o.name.clone(), name.span) {
+                        self.b.error(
+                            Diagnostic::error("E0451", format!("output `{}` is defined twice", name.name))
+                                .at(name.span)
+                                .note(first, "first defined here"),
+                        );
                         continue;
                     }
                     self.outputs.push(o);
@@ -468,10 +478,13 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             );
             return false;
         }
-        if self.states[si].0.rate.is_some() {
-            self.b.error(Diagnostic::error("E0447", format!("state `{}` has two rates", name.name)).at(name.span));
+        if let Some(first) = self.rate_spans.get(&si) {
+            self.b.error(
+                Diagnostic::error("E0447", format!("state `{}` has two rates", name.name)).at(name.span).note(*first, "first rate here"),
+            );
             return false;
         }
+        self.rate_spans.insert(si, name.span);
         self.states[si].0.rate = Some(self.b.slot(v));
         true
     }

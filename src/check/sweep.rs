@@ -259,17 +259,20 @@ fn header<'w>(cx: &mut Context<'w>, b: &mut Builder, sw: &'w ast::Sweep) -> (Opt
             None
         }
     };
-    let mut need = |x: &Option<ast::Ident>, what: &str| -> Option<ast::Ident> {
-        if x.is_none() {
-            cx.diags.push(
-                Diagnostic::error("E0605", format!("sweep `{}` names no {what}", sw.name.name))
-                    .at(sw.name.span)
-                    .hint("add `run <pipeline> on <geometry> over <mission>, ...`"),
-            );
-        }
-        x.clone()
+    let (Some(pipe_id), Some(geo_id)) = (&sw.pipeline, &sw.geometry) else {
+        // One error for the missing `run` line, however many of its parts are missing.
+        let what = match (&sw.pipeline, &sw.geometry) {
+            (None, None) => "pipeline and no geometry",
+            (None, _) => "pipeline",
+            _ => "geometry",
+        };
+        cx.diags.push(
+            Diagnostic::error("E0605", format!("sweep `{}` names no {what}", sw.name.name))
+                .at(sw.name.span)
+                .hint("add `run <pipeline> on <geometry> over <mission>, ...`"),
+        );
+        return (None, step);
     };
-    let (Some(pipe_id), Some(geo_id)) = (need(&sw.pipeline, "pipeline"), need(&sw.geometry, "geometry")) else { return (None, step) };
     let Some(pipe) = world.pipeline(&pipe_id.name) else {
         let names: Vec<String> = world.pipelines.iter().map(|p| p.item.name.name.clone()).collect();
         let mut d = Diagnostic::error("E0475", format!("unknown pipeline `{}`", pipe_id.name)).at(pipe_id.span);
@@ -356,9 +359,9 @@ fn vary_specs(
                 Some(un) if un.dim == dim => Some((un, source_text(cx.world, u.span))),
                 Some(un) => {
                     b.error(Diagnostic::error("E0608", format!("`{}` is {dim}, it cannot be shown in {}", v.name.name, un.dim)).at(u.span));
-                    None
+                    continue; // its levels would be read in a unit it does not have
                 }
-                None => None,
+                None => continue,
             },
             None => None,
         };
@@ -581,7 +584,7 @@ fn post_results(
             post.error(
                 Diagnostic::error("E0616", format!("sweep `{}` has no cost", sw.name.name))
                     .at(sw.name.span)
-                    .hint("add e.g. `cost full_sim.fuel_kg [kg]`"),
+                    .hint("add e.g. `cost full_sim.fuel_kg in kg`"),
             );
             None
         }
