@@ -31,14 +31,14 @@ pub fn unit_value(u: &UnitExpr) -> Result<Unit, Diagnostic> {
             }
             UnitKind::Pow(b, r) => {
                 let b = go(b, false)?;
-                let d = b.dim.pow(*r).ok_or_else(|| Diagnostic::error("E0316", "dimension exponent overflow").at(u.span))?;
+                let d = b.dim.pow(*r).ok_or_else(|| exponent_overflow(u.span))?;
                 Unit { dim: d, scale: b.scale.powf(r.to_f64()), offset: 0.0 }
             }
             UnitKind::Mul(a, b) | UnitKind::Div(a, b) => {
                 let (x, y) = (go(a, false)?, go(b, false)?);
                 let div = matches!(u.kind, UnitKind::Div(..));
                 let d = if div { x.dim.div(&y.dim) } else { x.dim.mul(&y.dim) };
-                let d = d.ok_or_else(|| Diagnostic::error("E0316", "dimension exponent overflow").at(u.span))?;
+                let d = d.ok_or_else(|| exponent_overflow(u.span))?;
                 Unit { dim: d, scale: if div { x.scale / y.scale } else { x.scale * y.scale }, offset: 0.0 }
             }
         })
@@ -50,4 +50,13 @@ pub fn unit_value(u: &UnitExpr) -> Result<Unit, Diagnostic> {
 pub fn parse_unit_text(text: &str) -> Result<Unit, String> {
     let e = crate::syntax::parse_unit(FileId(u32::MAX), text).map_err(|_| format!("`{text}` is not a unit expression"))?;
     unit_value(&e).map_err(|d| d.message)
+}
+
+/// E0316: a dimension whose exponent no longer fits (beyond ±2^31, or a fraction with such a
+/// denominator): a power applied again and again, not physics.
+pub fn exponent_overflow(span: crate::diag::Span) -> Diagnostic {
+    Diagnostic::error("E0316", "dimension exponent overflow")
+        .at(span)
+        .label("the exponents of this dimension do not fit in 32 bits")
+        .hint("a dimension is a product of powers of m, kg, s, ...; check for a power raised again and again (`(x^1000)^1000`)")
 }

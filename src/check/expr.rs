@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use crate::atmosphere::{self, Atmosphere};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{self, BinOp, Expr, ExprKind, Ident, UnOp, UnitExpr};
-use crate::unit_expr::unit_value;
+use crate::unit_expr::{exponent_overflow, unit_value};
 use crate::units::{self, Dim, Ratio, Unit};
 use crate::vm::{self, Bin, Op, Un};
 
@@ -546,7 +546,7 @@ impl Builder {
                 };
                 let d = if op == Mul { da.mul(&db) } else { da.div(&db) };
                 let Some(d) = d else {
-                    self.error(Diagnostic::error("E0316", "dimension exponent overflow").at(span));
+                    self.error(exponent_overflow(span));
                     return None;
                 };
                 Some(self.bin(if op == Mul { Bin::Mul } else { Bin::Div }, av, bv, Ty::Num(d)))
@@ -590,7 +590,7 @@ impl Builder {
                     match da.pow(r) {
                         Some(d) => Ty::Num(d),
                         None => {
-                            self.error(Diagnostic::error("E0316", "dimension exponent overflow").at(span));
+                            self.error(exponent_overflow(span));
                             return None;
                         }
                     }
