@@ -216,3 +216,27 @@ pub fn derive(m: &ast::Mission, diags: &mut Vec<Diagnostic>, departures: &mut Ve
     departures.append(&mut b.departures);
     ok.then(|| MissionData { name: m.name.name.clone(), title: m.title.as_ref().map(|t| t.value.clone()).unwrap_or_default(), legs })
 }
+
+/// The integrator step of a study or a sweep (`what`, named `name`): a positive time (E0472
+/// when missing, E0401 when not a time, E0473 when not positive).
+pub fn integrator_step(cx: &mut crate::check::Context, step: Option<&Expr>, what: &str, name: &ast::Ident) -> Option<f64> {
+    let mut b = cx.builder();
+    let step = match step {
+        Some(e) => const_expr(&mut b, e, Dim::base(2), "the integrator step").filter(|st| {
+            if *st <= 0.0 {
+                b.error(Diagnostic::error("E0473", "the integrator step must be positive").at(e.span));
+            }
+            *st > 0.0
+        }),
+        None => {
+            b.error(
+                Diagnostic::error("E0472", format!("{what} `{}` has no integrator", name.name))
+                    .at(name.span)
+                    .hint("add `integrator euler step 1 s`"),
+            );
+            None
+        }
+    };
+    cx.absorb(b.diags, b.departures);
+    step
+}

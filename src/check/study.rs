@@ -4,12 +4,11 @@
 use std::collections::HashMap;
 
 use crate::check::expr::{closest, Departure};
-use crate::check::mission::{check_step_count, const_expr, MissionData};
+use crate::check::mission::{check_step_count, integrator_step, MissionData};
 use crate::check::pipeline::{self, OutputSpec, PipelineGraph, Program};
 use crate::check::{geometry, Context, MissionRef};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast;
-use crate::units::Dim;
 
 /// One row group of the tables: a program over a mission.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -41,7 +40,7 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<Study> {
     let world = cx.world;
     let study = select(cx, which)?;
     let s = &study.item;
-    let step = integrator_step(cx, s);
+    let step = integrator_step(cx, s.step.as_ref(), "study", &s.name);
     if s.runs.is_empty() {
         cx.diags.push(
             Diagnostic::error("E0474", format!("study `{}` runs nothing", s.name.name))
@@ -161,29 +160,6 @@ fn select<'w>(cx: &mut Context<'w>, which: Option<&str>) -> Option<&'w crate::lo
             found
         }
     }
-}
-
-/// The integrator step: a positive time (E0472 when missing, E0473 when not positive).
-fn integrator_step(cx: &mut Context, s: &ast::Study) -> Option<f64> {
-    let mut b = cx.builder();
-    let step = match &s.step {
-        Some(e) => const_expr(&mut b, e, Dim::base(2), "the integrator step").filter(|st| {
-            if *st <= 0.0 {
-                b.error(Diagnostic::error("E0473", "the integrator step must be positive").at(e.span));
-            }
-            *st > 0.0
-        }),
-        None => {
-            b.error(
-                Diagnostic::error("E0472", format!("study `{}` has no integrator", s.name.name))
-                    .at(s.name.span)
-                    .hint("add `integrator euler step 1 s`"),
-            );
-            None
-        }
-    };
-    cx.absorb(b.diags, b.departures);
-    step
 }
 
 /// One column per output name: its dimension must agree across pipelines (E0453).

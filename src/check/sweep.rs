@@ -11,7 +11,7 @@ use std::collections::{HashMap, HashSet};
 
 use crate::check::expr::{closest, fits, show_ty, Builder, Operand, Scope, Ty, Val, Var};
 use crate::check::geometry::{self, GeometryDef};
-use crate::check::mission::{check_step_count, MissionData};
+use crate::check::mission::{check_step_count, integrator_step, MissionData};
 use crate::check::pipeline::{self, Program};
 use crate::check::{si_label, source_text, table_path, Context, MissionRef};
 use crate::diag::Diagnostic;
@@ -137,7 +137,7 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<SweepPlan> {
     let world = cx.world;
     let sw = select(cx, which)?;
     let mut b = cx.builder();
-    let head = header(cx, &mut b, sw);
+    let head = header(cx, sw);
     let (Some(head), Some(step)) = (head.0, head.1) else {
         cx.absorb(b.diags, b.departures);
         return None;
@@ -239,26 +239,9 @@ struct Header<'w> {
 }
 
 /// The sweep's pipeline, geometry and missions, and its integrator step.
-fn header<'w>(cx: &mut Context<'w>, b: &mut Builder, sw: &'w ast::Sweep) -> (Option<Header<'w>>, Option<f64>) {
+fn header<'w>(cx: &mut Context<'w>, sw: &'w ast::Sweep) -> (Option<Header<'w>>, Option<f64>) {
     let world = cx.world;
-    let step = match &sw.step {
-        Some(e) => const_num(b, e, &Scope::default()).and_then(|(v, ty)| {
-            if fits(&ty, &Dim::base(2)) && v > 0.0 {
-                Some(v)
-            } else {
-                b.error(Diagnostic::error("E0473", "the integrator step must be a positive time").at(e.span));
-                None
-            }
-        }),
-        None => {
-            b.error(
-                Diagnostic::error("E0472", format!("sweep `{}` has no integrator", sw.name.name))
-                    .at(sw.name.span)
-                    .hint("add `integrator euler step 1 s`"),
-            );
-            None
-        }
-    };
+    let step = integrator_step(cx, sw.step.as_ref(), "sweep", &sw.name);
     let (Some(pipe_id), Some(geo_id)) = (&sw.pipeline, &sw.geometry) else {
         // One error for the missing `run` line, however many of its parts are missing.
         let what = match (&sw.pipeline, &sw.geometry) {
