@@ -1,5 +1,6 @@
 //! The command line: clap arguments, turned into calls of the library. Rendering of
-//! diagnostics and exit codes live here and nowhere else.
+//! diagnostics and exit codes live here and nowhere else: every command returns
+//! `Result<(), Error>`, and `main` prints the error and exits with its code.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -8,20 +9,31 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::diag::{self, Diagnostic};
+use crate::error::{count, Error};
+pub use crate::error::{EXIT_IO, EXIT_OK, EXIT_STUDY};
 use crate::loader::{self, SearchPath, World};
 use crate::study;
 
 /// Writes to standard output; a closed pipe (`rdaa models | head`) ends the program
-/// quietly with success, as it does for any well-behaved command-line tool.
+/// quietly with success. (For the handlers that still return exit codes; the others use
+/// [`say`], which returns the closed pipe as an error.)
 fn emit(s: &str) {
-    let mut o = std::io::stdout().lock();
-    if let Err(e) = o.write_all(s.as_bytes()).and_then(|_| o.flush()) {
-        if e.kind() == std::io::ErrorKind::BrokenPipe {
-            std::process::exit(0);
-        }
-        eprintln!("error: cannot write to standard output: {e}");
-        std::process::exit(EXIT_IO as i32);
+    if let Err(e) = say(s) {
+        eprint!("{}", e.report());
+        std::process::exit(e.exit_code() as i32);
     }
+}
+
+/// Writes to standard output; a closed pipe is [`Error::StdoutClosed`].
+fn say(s: &str) -> Result<(), Error> {
+    let mut o = std::io::stdout().lock();
+    o.write_all(s.as_bytes()).and_then(|_| o.flush()).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            Error::StdoutClosed
+        } else {
+            Error::Io(format!("cannot write to standard output: {e}"))
+        }
+    })
 }
 
 macro_rules! out {
@@ -31,17 +43,12 @@ macro_rules! outln {
     ($($t:tt)*) => { emit(&format!("{}\n", format_args!($($t)*))) };
 }
 
-/// Exit codes: 0 ok, 1 the study has errors, 2 usage, I/O or internal error.
-pub const EXIT_OK: u8 = 0;
-pub const EXIT_STUDY: u8 = 1;
-pub const EXIT_IO: u8 = 2;
-
 #[derive(Parser, Debug)]
 #[command(
     name = "rdaa",
     version,
     about = "Rotorcraft Design using an Aeromechanics Analysis: units-checked studies of small rotorcraft UAVs",
-    after_help = "Examples:\n  rdaa check studies/thesis.rdaa\n  rdaa run studies/thesis.rdaa --out results/\n  rdaa graph studies/thesis.rdaa | dot -Tsvg > graph.svg\n  rdaa models\n\nExit codes: 0 ok, 1 the study has errors, 2 usage, I/O or internal error."
+    after_help = "Examples:\n  rdaa check studies/thesis.rdaa\n  rdaa run studies/thesis.rdaa --out results/\n  rdaa graph studies/thesis.rdaa | dot -Tsvg > graph.svg\n  rdaa models\n\nExit codes: 0 ok, 1 the study has errors, 2 usage, I/O or internal error, 130 interrupted."
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -55,8 +62,8 @@ pub struct Global {
     /// Extra folder of model modules, searched first (repeatable).
     #[arg(long = "models", value_name = "DIR", global = true)]
     pub models: Vec<PathBuf>,
-    /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, value_name = "N", global = true)]
+    /// Worker threads (default: all cores; at most 64 per core). Results do not depend on it.
+    #[arg(long, value_name = "N", global = true, value_parser = parse_threads)]
     pub threads: Option<usize>,
 }
 
@@ -81,23 +88,28 @@ pub enum Command {
         after_help = "Examples:\n  rdaa run studies/thesis.rdaa\n  rdaa run studies/thesis.rdaa --out results/ --format json\n  rdaa run studies/thesis.rdaa --threads 1 --quiet --out results/"
     )]
     Run {
+        /// The study file to run.
         file: PathBuf,
         /// Folder for legs.csv and missions.csv (created if missing). Without it, only the
         /// summary tables are printed.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// File format of the tables in the --out folder.
         #[arg(long, value_enum, default_value_t = Format::Csv)]
         format: Format,
         /// Do not print the summary tables.
         #[arg(long, short)]
         quiet: bool,
+        /// Which study, when the file defines several.
         #[arg(long)]
         study: Option<String>,
     },
     /// Print the stage graph of the study's pipelines as Graphviz DOT.
     #[command(after_help = "Examples:\n  rdaa graph studies/thesis.rdaa\n  rdaa graph studies/thesis.rdaa | dot -Tpng > stages.png")]
     Graph {
+        /// The study file whose pipelines are drawn.
         file: PathBuf,
+        /// Which study, when the file defines several.
         #[arg(long)]
         study: Option<String>,
     },
@@ -107,14 +119,15 @@ pub enum Command {
         /// Show only modules whose id starts with this prefix.
         prefix: Option<String>,
     },
-    /// List the unit symbols the language knows.
+    /// List the unit symbols the language knows, with the quantity each measures and its size in SI.
     #[command(after_help = "Example:\n  rdaa units")]
     Units,
     /// Run a design-space sweep, streaming points.csv in point order, then ranking.csv.
     #[command(
-        after_help = "Examples:\n  rdaa sweep studies/thesis_sweep.rdaa --out sweep/ --limit 15500\n  rdaa sweep studies/thesis_sweep.rdaa --out sweep/ --resume\n  rdaa sweep studies/thesis_sweep.rdaa --out part3/ --shard 3/8\n\nCtrl-C stops after the current wave and leaves a valid partial points.csv; --resume finishes it."
+        after_help = "Examples:\n  rdaa sweep studies/thesis_sweep.rdaa --out sweep/ --limit 15500\n  rdaa sweep studies/thesis_sweep.rdaa --out sweep/ --resume\n  rdaa sweep studies/thesis_sweep.rdaa --out part3/ --shard 3/8\n\nCtrl-C stops after the current wave and leaves a valid partial points.csv; --resume finishes it.\nThe --out folder is locked while the sweep runs: a second rdaa writing there is refused."
     )]
     Sweep {
+        /// The file that defines the sweep (`sweep NAME { ... }`).
         file: PathBuf,
         /// Folder for points.csv, ranking.csv and sweep.json.
         #[arg(long, value_name = "DIR")]
@@ -143,11 +156,12 @@ pub enum Command {
         after_help = "The sweep's `vary` lines are the design variables and their bounds (linspace and range are\ncontinuous, lists are discrete), its `cost` is minimised and its constraints must hold.\nA Latin hypercube of --starts designs is evaluated, then a pattern search runs from each of\nthe --searches best feasible ones. The result does not depend on --threads.\n\nExamples:\n  rdaa optimize studies/uav_challenge.rdaa --out opt/\n  rdaa optimize studies/thesis_sweep.rdaa --out opt/ --starts 200 --searches 5"
     )]
     Optimize {
+        /// The file that defines the sweep whose design space is searched.
         file: PathBuf,
         /// Folder for optimum.csv, trace.csv and optimize.json.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
-        /// Latin hypercube designs evaluated first.
+        /// Latin hypercube designs evaluated first (part of --max-evals, so at most that).
         #[arg(long, value_name = "N", default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..))]
         starts: u64,
         /// Pattern searches, from the best distinct feasible starting designs.
@@ -172,6 +186,7 @@ pub enum Command {
     /// Join the folders of a sharded sweep into the single-machine result.
     #[command(after_help = "Example:\n  rdaa merge --out sweep/ part1/ part2/ part3/ part4/")]
     Merge {
+        /// Folder for the merged points.csv, ranking.csv and sweep.json.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
         /// The shard folders (any order).
@@ -206,7 +221,9 @@ pub enum Command {
     /// Show the compiled register code of each (pipeline, geometry) of a study.
     #[command(after_help = "Example:\n  rdaa disasm studies/thesis.rdaa")]
     Disasm {
+        /// The study file whose compiled code is shown.
         file: PathBuf,
+        /// Which study, when the file defines several.
         #[arg(long)]
         study: Option<String>,
     },
@@ -262,37 +279,84 @@ pub fn main() -> ExitCode {
             return ExitCode::from(if e.use_stderr() { EXIT_IO } else { EXIT_OK });
         }
     };
-    if let Some(n) = cli.global.threads {
-        if n == 0 {
-            eprintln!("error: --threads must be at least 1");
-            return ExitCode::from(EXIT_IO);
-        }
-        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
-            eprintln!("error: cannot start {n} threads: {e}");
-            return ExitCode::from(EXIT_IO);
+    let result = start_threads(&cli.global).and_then(|_| dispatch(&cli));
+    match result {
+        Ok(()) => ExitCode::from(EXIT_OK),
+        Err(e) => {
+            eprint!("{}", e.report());
+            ExitCode::from(e.exit_code())
         }
     }
-    ExitCode::from(dispatch(&cli))
 }
 
-fn dispatch(cli: &Cli) -> u8 {
+fn start_threads(g: &Global) -> Result<(), Error> {
+    if let Some(n) = g.threads {
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().map_err(|e| Error::Io(format!("cannot start {n} threads: {e}")))?;
+    }
+    Ok(())
+}
+
+/// The most worker threads `--threads` accepts: far more than helps (the work is
+/// CPU-bound), yet a number the machine can start.
+fn max_threads() -> usize {
+    64 * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn parse_threads(s: &str) -> Result<usize, String> {
+    let n: usize = s.trim().parse().map_err(|_| format!("`{s}` is not a number of threads"))?;
+    let cap = max_threads();
+    if n == 0 {
+        return Err("at least 1 thread is needed".into());
+    }
+    if n > cap {
+        return Err(format!("at most {cap} threads (64 per core of this machine); the results do not depend on the number"));
+    }
+    Ok(n)
+}
+
+/// The handlers that print their own errors return an exit code; it is passed on as is.
+fn legacy(code: u8) -> Result<(), Error> {
+    if code == EXIT_OK {
+        Ok(())
+    } else {
+        Err(Error::Reported(code))
+    }
+}
+
+/// This process's command line, for the lock file of an output folder.
+fn command_line() -> String {
+    std::iter::once("rdaa".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ")
+}
+
+fn dispatch(cli: &Cli) -> Result<(), Error> {
     match &cli.command {
         Command::Check { file, departures, study } => cmd_check(&cli.global, file, *departures, study.as_deref()),
         Command::Run { file, out, format, quiet, study } => cmd_run(&cli.global, file, out.as_deref(), *format, *quiet, study.as_deref()),
         Command::Graph { file, study } => cmd_graph(&cli.global, file, study.as_deref()),
-        Command::Models { prefix } => cmd_models(&cli.global, prefix.as_deref()),
+        Command::Models { prefix } => legacy(cmd_models(&cli.global, prefix.as_deref())),
         Command::Units => cmd_units(),
         Command::Disasm { file, study } => cmd_disasm(&cli.global, file, study.as_deref()),
         Command::Compare { dir, json } => cmd_compare(dir, *json),
         Command::Sweep { file, out, limit, shard, resume, force, which, quiet } => {
-            cmd_sweep(&cli.global, file, out, *limit, *shard, *resume, *force, which.as_deref(), *quiet)
+            let opts = SweepArgs { limit: *limit, shard: *shard, resume: *resume, force: *force, quiet: *quiet };
+            cmd_sweep(&cli.global, file, out, &opts, which.as_deref())
         }
         Command::Merge { out, shards, rank, force } => cmd_merge(out, shards, *rank, *force),
         Command::Optimize { file, out, starts, searches, max_evals, tol, seed, which, quiet } => {
             let opts = OptimizeArgs { starts: *starts, searches: *searches, max_evals: *max_evals, tol: *tol, seed: *seed };
             cmd_optimize(&cli.global, file, out, &opts, which.as_deref(), *quiet)
         }
-        Command::Plot { what } => cmd_plot(&cli.global, what),
+        Command::Plot { what } => {
+            let _lock = crate::output::lock_folder(plot_out(what), &command_line())?;
+            legacy(cmd_plot(&cli.global, what))
+        }
+    }
+}
+
+/// The folder a `plot` writes into (locked like every output folder).
+fn plot_out(what: &PlotWhat) -> &Path {
+    match what {
+        PlotWhat::Hover { out } | PlotWhat::Missions { out, .. } | PlotWhat::Sweep { out, .. } | PlotWhat::Optimize { out, .. } => out,
     }
 }
 
@@ -303,38 +367,43 @@ fn print_diags(world: &World, diags: &[Diagnostic]) {
     }
 }
 
-/// Loads and checks; on errors prints them and returns the exit code.
-fn load_and_check(g: &Global, file: &Path, which: Option<&str>) -> Result<(World, Option<study::Study>), u8> {
+/// The diagnostics of a failed check as an error: exit 1, or 2 when the named file itself
+/// could not be read. Warnings of a check that passed are printed at once.
+fn check_result(world: &World, diags: &[Diagnostic]) -> Result<(), Error> {
+    let rendered = if diags.is_empty() { String::new() } else { diag::render(&world.sources, diags) };
+    if world.root_file.is_none() {
+        return Err(Error::Unreadable { rendered });
+    }
+    if diags.iter().any(|d| d.severity == diag::Severity::Error) {
+        return Err(Error::Study { rendered, message: None });
+    }
+    eprint!("{rendered}");
+    Ok(())
+}
+
+/// Loads and checks a file.
+fn load_and_check(g: &Global, file: &Path, which: Option<&str>) -> Result<(World, Option<study::Study>), Error> {
     let search = SearchPath::new(&g.models, Some(file));
     let (world, mut diags) = loader::load(file, &search);
     if world.root_file.is_none() {
-        print_diags(&world, &diags);
-        return Err(EXIT_IO);
+        check_result(&world, &diags)?;
     }
     let (st, more) = study::check(&world, which);
     diags.extend(more);
-    let errors = diags.iter().any(|d| d.severity == diag::Severity::Error);
-    print_diags(&world, &diags);
-    if errors {
-        return Err(EXIT_STUDY);
-    }
+    check_result(&world, &diags)?;
     Ok((world, st))
 }
 
 /// Loads and checks a file that must define a study.
-fn load_study(g: &Global, file: &Path, which: Option<&str>) -> Result<study::Study, u8> {
+fn load_study(g: &Global, file: &Path, which: Option<&str>) -> Result<study::Study, Error> {
     let (_world, st) = load_and_check(g, file, which)?;
     st.ok_or_else(|| {
-        eprintln!("error: {} defines no study\n  = hint: a study file has `study name {{ integrator euler step 1 s  run <pipeline> on <geometries> over <missions> }}`", file.display());
-        EXIT_STUDY
+        Error::study(format!("{} defines no study\n  = hint: a study file has `study name {{ integrator euler step 1 s  run <pipeline> on <geometries> over <missions> }}`", file.display()))
     })
 }
 
-fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> u8 {
-    let (world, st) = match load_and_check(g, file, which) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> Result<(), Error> {
+    let (world, st) = load_and_check(g, file, which)?;
     // Sweeps are checked too (their levels, records, cost and constraints).
     let mut sweep_diags = Vec::new();
     let mut sweep_points = Vec::new();
@@ -348,12 +417,7 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
             sweep_departures.extend(p.departures);
         }
     }
-    if !sweep_diags.is_empty() {
-        print_diags(&world, &sweep_diags);
-        if sweep_diags.iter().any(|d| d.severity == diag::Severity::Error) {
-            return EXIT_STUDY;
-        }
-    }
+    check_result(&world, &sweep_diags)?;
     let mut all: Vec<crate::compile::Departure> = match &st {
         Some(s) => s.departures.iter().map(|(d, _)| d.clone()).collect(),
         None => study::all_departures(&world),
@@ -365,29 +429,26 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
     }
     all.sort_by_key(|d| (d.span.file, d.span.start));
     let deps: Vec<study_dep::Dep> = all.iter().map(|d| study_dep::from(&world, d)).collect();
-    let mut out = String::new();
-    match &st {
-        Some(s) => out.push_str(&format!(
-            "ok: study `{}`: {} cases ({} programs), {} missions, {} model modules, {} dimension departure{}\n",
+    let n = |x: usize| x as u64;
+    let departures_n = count(n(deps.len()), "dimension departure", "dimension departures");
+    let mut out = match &st {
+        Some(s) => format!(
+            "ok: study `{}`: {} ({}), {}, {}, {departures_n}\n",
             s.name,
-            s.cases.len(),
-            s.programs.len(),
-            s.missions.len(),
-            world.models.len(),
-            deps.len(),
-            if deps.len() == 1 { "" } else { "s" }
-        )),
-        None => out.push_str(&format!(
-            "ok: {} model modules, {} geometries, {} missions, {} dimension departure{}\n",
-            world.models.len(),
-            world.geometries.len(),
-            world.missions.len(),
-            deps.len(),
-            if deps.len() == 1 { "" } else { "s" }
-        )),
-    }
-    for (name, n) in &sweep_points {
-        out.push_str(&format!("ok: sweep `{name}`: {n} points\n"));
+            count(n(s.cases.len()), "case", "cases"),
+            count(n(s.programs.len()), "program", "programs"),
+            count(n(s.missions.len()), "mission", "missions"),
+            count(n(world.models.len()), "model module", "model modules"),
+        ),
+        None => format!(
+            "ok: {}, {}, {}, {departures_n}\n",
+            count(n(world.models.len()), "model module", "model modules"),
+            count(n(world.geometries.len()), "geometry", "geometries"),
+            count(n(world.missions.len()), "mission", "missions"),
+        ),
+    };
+    for (name, points) in &sweep_points {
+        out.push_str(&format!("ok: sweep `{name}`: {}\n", count(*points, "point", "points")));
     }
     if departures {
         for d in &deps {
@@ -396,8 +457,7 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
     } else if !deps.is_empty() {
         out.push_str("  (list them with --departures)\n");
     }
-    out!("{out}");
-    EXIT_OK
+    say(&out)
 }
 
 mod study_dep {
@@ -426,25 +486,13 @@ mod study_dep {
     }
 }
 
-fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: bool, which: Option<&str>) -> u8 {
-    let st = match load_study(g, file, which) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: bool, which: Option<&str>) -> Result<(), Error> {
+    let st = load_study(g, file, which)?;
+    let _lock = out.map(|dir| crate::output::lock_folder(dir, &command_line())).transpose()?;
     let results = crate::exec::run_study(&st);
-    if !quiet {
-        let text = crate::output::summary(&st, &results);
-        let mut so = std::io::stdout().lock();
-        if so
-            .write_all(
-                format!("study {}{}\n", st.name, if st.title.is_empty() { String::new() } else { format!(": {}", st.title) }).as_bytes(),
-            )
-            .is_err()
-            || so.write_all(text.as_bytes()).is_err()
-        {
-            return EXIT_OK; // a closed pipe is not an error
-        }
-    }
+    // The files first: a closed standard output (`rdaa run ... --out DIR | head`) then
+    // stops only the printing.
+    let mut written = Vec::new();
     if let Some(dir) = out {
         let legs = crate::output::legs_table(&st, &results);
         let missions = crate::output::missions_table(&st, &results);
@@ -452,35 +500,27 @@ fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: b
             Format::Csv => vec![("legs.csv", crate::output::to_csv(&legs)), ("missions.csv", crate::output::to_csv(&missions))],
             Format::Json => vec![("legs.json", crate::output::to_json(&legs)), ("missions.json", crate::output::to_json(&missions))],
         };
-        match crate::output::write_atomically(dir, &files) {
-            Ok(paths) => {
-                if !quiet {
-                    for p in paths {
-                        outln!("wrote {}", p.display());
-                    }
-                }
-            }
-            Err(msg) => {
-                eprintln!("error: {msg}");
-                return EXIT_IO;
-            }
+        written = crate::output::write_atomically(dir, &files).map_err(Error::Io)?;
+    }
+    if !quiet {
+        let title = if st.title.is_empty() { String::new() } else { format!(": {}", st.title) };
+        say(&format!("study {}{title}\n", st.name))?;
+        say(&crate::output::summary(&st, &results))?;
+        for p in written {
+            say(&format!("wrote {}\n", p.display()))?;
         }
     }
-    EXIT_OK
+    Ok(())
 }
 
-fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> u8 {
-    let st = match load_study(g, file, which) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> Result<(), Error> {
+    let st = load_study(g, file, which)?;
     let mut s = format!("digraph \"{}\" {{\n  rankdir=LR;\n", st.name);
     for gr in &st.graphs {
         s.push_str(&crate::plan::dot(&gr.name, &gr.nodes, &[], &gr.sinks));
     }
     s.push_str("}\n");
-    out!("{s}");
-    EXIT_OK
+    say(&s)
 }
 
 fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
@@ -522,53 +562,34 @@ fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
     out!("{out}");
     code
 }
-
-fn cmd_units() -> u8 {
-    let mut out = String::from("unit symbols (SI prefixes apply where marked *):\n");
-    for (s, p) in crate::units::all_symbols() {
-        out.push_str(&format!("  {s}{}\n", if p { " *" } else { "" }));
-    }
+fn cmd_units() -> Result<(), Error> {
+    let mut out = crate::units::listing();
     out.push_str("\nprefixes: Y Z E P T G M k h da d c m µ (or u) n p f\nfunctions: ");
     out.push_str(&crate::compile::builtin_names().join(", "));
     out.push('\n');
-    out!("{out}");
-    EXIT_OK
+    say(&out)
 }
 
-fn cmd_disasm(g: &Global, file: &Path, which: Option<&str>) -> u8 {
-    let st = match load_study(g, file, which) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+fn cmd_disasm(g: &Global, file: &Path, which: Option<&str>) -> Result<(), Error> {
+    let st = load_study(g, file, which)?;
     for p in &st.programs {
-        outln!("## pipeline {} / geometry {}\n{}", p.pipeline, p.geometry, p.disassemble());
+        say(&format!("## pipeline {} / geometry {}\n{}\n", p.pipeline, p.geometry, p.disassemble()))?;
     }
-    EXIT_OK
+    Ok(())
 }
 
-fn cmd_compare(dir: &Path, json: bool) -> u8 {
-    let report = match crate::thesis::compare(dir) {
-        Ok(r) => r,
-        Err(msg) => {
-            eprintln!("error: {msg}\n  = hint: run `rdaa run studies/thesis.rdaa --out {}` first", dir.display());
-            return EXIT_IO;
-        }
-    };
+fn cmd_compare(dir: &Path, json: bool) -> Result<(), Error> {
+    let report = crate::thesis::compare(dir)
+        .map_err(|msg| Error::Io(format!("{msg}\n  = hint: run `rdaa run studies/thesis.rdaa --out {}` first", dir.display())))?;
     if json {
-        match serde_json::to_string_pretty(&report) {
-            Ok(s) => outln!("{s}"),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return EXIT_IO;
-            }
-        }
+        let s = serde_json::to_string_pretty(&report).map_err(|e| Error::Internal(e.to_string()))?;
+        say(&format!("{s}\n"))?;
     } else {
-        out!("{}", crate::thesis::render(&report));
+        say(&crate::thesis::render(&report))?;
     }
-    if report.surprises().is_empty() {
-        EXIT_OK
-    } else {
-        EXIT_STUDY
+    match report.surprises().len() {
+        0 => Ok(()),
+        n => Err(Error::study(format!("{} the errata do not explain", count(n as u64, "cell differs in a way", "cells differ in ways")))),
     }
 }
 
@@ -582,23 +603,17 @@ fn parse_shard(s: &str) -> Result<(u64, u64), String> {
     Ok((k, n))
 }
 
-/// Loads a study file and plans its sweep `which`, printing the diagnostics; the error is
-/// the exit code.
-fn load_sweep(g: &Global, file: &Path, which: Option<&str>) -> Result<crate::sweep::SweepPlan, u8> {
+/// Loads a study file and plans its sweep `which`.
+fn load_sweep(g: &Global, file: &Path, which: Option<&str>) -> Result<crate::sweep::SweepPlan, Error> {
     let search = SearchPath::new(&g.models, Some(file));
     let (world, mut diags) = loader::load(file, &search);
-    if world.root_file.is_none() {
-        print_diags(&world, &diags);
-        return Err(EXIT_IO);
-    }
-    if diags.iter().any(|d| d.severity == diag::Severity::Error) {
-        print_diags(&world, &diags);
-        return Err(EXIT_STUDY);
+    if world.root_file.is_none() || diags.iter().any(|d| d.severity == diag::Severity::Error) {
+        check_result(&world, &diags)?;
     }
     let (plan, more) = crate::sweep::plan(&world, which);
     diags.extend(more);
-    print_diags(&world, &diags);
-    plan.ok_or(EXIT_STUDY)
+    check_result(&world, &diags)?;
+    plan.ok_or_else(|| Error::Internal(format!("the sweep of {} was checked without errors but not planned", file.display())))
 }
 
 fn parse_tol(s: &str) -> Result<f64, String> {
@@ -616,11 +631,15 @@ struct OptimizeArgs {
     seed: Option<u64>,
 }
 
-fn cmd_optimize(g: &Global, file: &Path, out: &Path, a: &OptimizeArgs, which: Option<&str>, quiet: bool) -> u8 {
-    let plan = match load_sweep(g, file, which) {
-        Ok(p) => p,
-        Err(code) => return code,
-    };
+fn cmd_optimize(g: &Global, file: &Path, out: &Path, a: &OptimizeArgs, which: Option<&str>, quiet: bool) -> Result<(), Error> {
+    if a.starts > a.max_evals {
+        return Err(Error::Usage(format!(
+            "--starts {} is more than --max-evals {}: the starting designs are evaluations too; ask for fewer starts or a larger budget",
+            a.starts, a.max_evals
+        )));
+    }
+    let plan = load_sweep(g, file, which)?;
+    let _lock = crate::output::lock_folder(out, &command_line())?;
     let seed = a.seed.unwrap_or(match plan.sampling {
         crate::sweep::Sampling::Random { seed, .. } | crate::sweep::Sampling::Latin { seed, .. } => seed,
         crate::sweep::Sampling::Grid => 1,
@@ -629,102 +648,88 @@ fn cmd_optimize(g: &Global, file: &Path, out: &Path, a: &OptimizeArgs, which: Op
     let t = std::time::Instant::now();
     let outcome = crate::sweep::optimize::optimize(&plan, &opts);
     let seconds = t.elapsed().as_secs_f64();
-    match crate::sweep::optimize::write(&plan, &opts, &outcome, out) {
-        Ok(paths) => {
-            if !quiet {
-                emit(&crate::sweep::optimize::report(&plan, &outcome));
-                let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
-                eprintln!("{} evaluations in {seconds:.2} s; wrote {}", outcome.trace.len(), names.join(", "));
-            }
-            EXIT_OK
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            EXIT_IO
-        }
+    let paths = crate::sweep::optimize::write(&plan, &opts, &outcome, out).map_err(Error::Io)?;
+    if !quiet {
+        say(&crate::sweep::optimize::report(&plan, &outcome))?;
+        let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+        eprintln!("{} in {seconds:.2} s; wrote {}", count(outcome.trace.len() as u64, "evaluation", "evaluations"), names.join(", "));
     }
+    Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
-fn cmd_sweep(
-    g: &Global,
-    file: &Path,
-    out: &Path,
+struct SweepArgs {
     limit: Option<u64>,
     shard: Option<(u64, u64)>,
     resume: bool,
     force: bool,
-    which: Option<&str>,
     quiet: bool,
-) -> u8 {
-    let plan = match load_sweep(g, file, which) {
-        Ok(p) => p,
-        Err(code) => return code,
-    };
+}
+
+fn cmd_sweep(g: &Global, file: &Path, out: &Path, a: &SweepArgs, which: Option<&str>) -> Result<(), Error> {
+    let plan = load_sweep(g, file, which)?;
+    // Held until the ranking is written: a second sweep into this folder would append its
+    // rows to ours.
+    let _lock = crate::output::lock_folder(out, &command_line())?;
     let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = interrupted.clone();
     let _ = ctrlc::set_handler(move || {
         if flag.swap(true, std::sync::atomic::Ordering::SeqCst) {
-            std::process::exit(130);
+            // The second Ctrl-C asks to stop at once; the rows on disk are a valid prefix and
+            // the lock dies with the process.
+            std::process::exit(crate::error::EXIT_INTERRUPTED as i32);
         }
         eprintln!("\ninterrupted: finishing the current wave (Ctrl-C again to stop at once)");
     });
-    let progress = !quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let opts = crate::sweep::RunOptions { limit, shard, resume, force, progress, interrupted: interrupted.clone() };
-    let (a, b) = crate::sweep::run::range(plan.points, limit, shard);
-    if !quiet {
+    let progress = !a.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let opts = crate::sweep::RunOptions {
+        limit: a.limit,
+        shard: a.shard,
+        resume: a.resume,
+        force: a.force,
+        progress,
+        interrupted: interrupted.clone(),
+    };
+    let (start, end) = crate::sweep::run::range(plan.points, a.limit, a.shard);
+    if !a.quiet {
         eprintln!(
-            "sweep {}: {} points in all; this run: points {a}..{b} ({} missions, {} s steps)",
+            "sweep {}: {} in all; this run: points {start}..{end} ({}, {} s steps)",
             plan.name,
-            plan.points,
-            plan.missions.len(),
+            count(plan.points, "point", "points"),
+            count(plan.missions.len() as u64, "mission", "missions"),
             plan.step
         );
     }
-    match crate::sweep::run(&plan, out, &opts) {
-        Ok(sum) => {
-            if !quiet {
-                let rate = sum.evaluated as f64 / sum.seconds.max(1e-9);
-                eprintln!(
-                    "{} points evaluated in {:.2} s ({rate:.0} points/s){}",
-                    sum.evaluated,
-                    sum.seconds,
-                    if sum.resumed_from > sum.start { format!(", resumed at point {}", sum.resumed_from) } else { String::new() }
-                );
-                if sum.complete {
-                    eprintln!(
-                        "{} feasible; wrote {}, {}",
-                        sum.feasible,
-                        out.join("points.csv").display(),
-                        out.join("ranking.csv").display()
-                    );
-                }
-            }
-            if sum.complete {
-                EXIT_OK
-            } else {
-                eprintln!("stopped early: {} holds a valid partial result; continue with --resume", out.join("points.csv").display());
-                130
-            }
-        }
-        Err(msg) => {
-            eprintln!("error: {msg}");
-            EXIT_IO
+    let sum = crate::sweep::run(&plan, out, &opts).map_err(Error::Io)?;
+    if !a.quiet {
+        let rate = sum.evaluated as f64 / sum.seconds.max(1e-9);
+        eprintln!(
+            "{} evaluated in {:.2} s ({rate:.0} points/s){}",
+            count(sum.evaluated, "point", "points"),
+            sum.seconds,
+            if sum.resumed_from > sum.start { format!(", resumed at point {}", sum.resumed_from) } else { String::new() }
+        );
+        if sum.complete {
+            eprintln!("{} feasible; wrote {}, {}", sum.feasible, out.join("points.csv").display(), out.join("ranking.csv").display());
         }
     }
+    if !sum.complete {
+        return Err(Error::Interrupted(format!(
+            "stopped early: {} holds a valid partial result; continue with --resume",
+            out.join("points.csv").display()
+        )));
+    }
+    Ok(())
 }
 
-fn cmd_merge(out: &Path, shards: &[PathBuf], rank: Option<usize>, force: bool) -> u8 {
-    match crate::sweep::merge(shards, out, rank, force) {
-        Ok((rows, feasible)) => {
-            outln!("merged {} shards: {rows} points ({feasible} feasible) into {}", shards.len(), out.join("points.csv").display());
-            EXIT_OK
-        }
-        Err(msg) => {
-            eprintln!("error: {msg}");
-            EXIT_IO
-        }
-    }
+fn cmd_merge(out: &Path, shards: &[PathBuf], rank: Option<usize>, force: bool) -> Result<(), Error> {
+    let _lock = crate::output::lock_folder(out, &command_line())?;
+    let (rows, feasible) = crate::sweep::merge(shards, out, rank, force).map_err(Error::Io)?;
+    say(&format!(
+        "merged {}: {} ({feasible} feasible) into {}\n",
+        count(shards.len() as u64, "shard", "shards"),
+        count(rows, "point", "points"),
+        out.join("points.csv").display()
+    ))
 }
 
 fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {

@@ -5,6 +5,7 @@ pub mod atmosphere;
 pub mod cli;
 pub mod compile;
 pub mod diag;
+pub mod error;
 pub mod exec;
 pub mod figures;
 pub mod loader;

@@ -155,8 +155,21 @@ fn fill(p: &crate::study::Program, vals: &[f64], cols: &[(String, f64, f64)]) ->
         .collect()
 }
 
+/// The CSV dialect of every table rdaa writes: commas, `\n` line ends, and quotes only
+/// around a field that needs them (a comma, a quote, a line break), so ordinary tables stay
+/// plain.
+pub fn csv_writer<W: std::io::Write>(w: W) -> csv::Writer<W> {
+    csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).has_headers(false).from_writer(w)
+}
+
+/// A reader of the same dialect, giving the header as the first record; rows may have any
+/// number of fields (callers check, and say which line is wrong).
+pub fn csv_reader<R: std::io::Read>(r: R) -> csv::Reader<R> {
+    csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(r)
+}
+
 pub fn to_csv(t: &Table) -> Vec<u8> {
-    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+    let mut w = csv_writer(Vec::new());
     w.write_record(t.columns.iter().map(|c| c.0.as_str())).expect("writing to memory");
     for r in &t.rows {
         w.write_record(r.iter().map(Cell::csv)).expect("writing to memory");
@@ -317,6 +330,113 @@ fn remove_stale(dir: &Path, names: &[&str], pid: u32) {
     }
 }
 
+/// The lock file in an output folder: it holds the pid and command line of the process
+/// writing there.
+pub const LOCK_NAME: &str = ".rdaa.lock";
+
+/// An advisory lock on an output folder, held for a whole command so that two processes
+/// never write one folder at once (two sweeps appending to one `points.csv` would hold every
+/// point twice). The lock is an `flock` on [`LOCK_NAME`]: the kernel drops it when its
+/// process dies, so a killed run never blocks the next one. The file is removed on release.
+#[derive(Debug)]
+pub struct FolderLock {
+    /// `None` where the file system cannot lock (the command then runs unlocked, warned).
+    held: Option<(std::fs::File, PathBuf)>,
+    /// The folder, when this lock created it: removed again if the command left it empty.
+    created: Option<PathBuf>,
+}
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        // Removed while still locked: a process waiting on this file then sees that the path
+        // names another file (or none) and starts over on a fresh one.
+        if let Some((_, path)) = &self.held {
+            let _ = std::fs::remove_file(path);
+        }
+        if let Some(dir) = &self.created {
+            // Fails, as it should, unless the folder is empty.
+            let _ = std::fs::remove_dir(dir);
+        }
+    }
+}
+
+/// Whether `path` still names the open file `f` (the holder before us may have removed it
+/// between our open and our lock).
+fn still_named(f: &std::fs::File, path: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt as _;
+        match (f.metadata(), std::fs::metadata(path)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (f, path);
+        true
+    }
+}
+
+/// Who holds a lock, from its file: "rdaa sweep ... (pid 1234)". The holder writes the
+/// file just after it locks it, so an empty file is read again for a moment.
+fn holder(f: &mut std::fs::File) -> String {
+    use std::io::{Read as _, Seek as _};
+    for _ in 0..20 {
+        let mut text = String::new();
+        if f.rewind().is_ok() && f.read_to_string(&mut text).is_ok() {
+            if let Some((pid, command)) = text.trim_end().split_once('\n') {
+                return format!("{command} (pid {pid})");
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(25));
+    }
+    "another rdaa process".into()
+}
+
+/// Locks `dir` (created if missing) for `command`, or says who holds it.
+pub fn lock_folder(dir: &Path, command: &str) -> Result<FolderLock, crate::error::Error> {
+    use crate::error::Error;
+    let io = crate::loader::io_reason;
+    let created = (!dir.exists()).then(|| dir.to_path_buf());
+    std::fs::create_dir_all(dir).map_err(|e| Error::Io(format!("cannot create output folder {}: {}", dir.display(), io(&e))))?;
+    let path = dir.join(LOCK_NAME);
+    loop {
+        let mut f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| Error::Io(format!("cannot open the lock file {}: {}", path.display(), io(&e))))?;
+        match f.try_lock() {
+            Ok(()) if still_named(&f, &path) => {
+                let text = format!("{}\n{command}\n", std::process::id());
+                f.set_len(0)
+                    .and_then(|_| f.write_all(text.as_bytes()))
+                    .map_err(|e| Error::Io(format!("cannot write the lock file {}: {}", path.display(), io(&e))))?;
+                return Ok(FolderLock { held: Some((f, path)), created });
+            }
+            Ok(()) => continue,
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(Error::Io(format!(
+                    "{} is in use by {}; wait for it to finish or use another --out",
+                    dir.display(),
+                    holder(&mut f)
+                )));
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                eprintln!(
+                    "warning: cannot lock {} ({}); another rdaa writing there at the same time would mix its results with these",
+                    dir.display(),
+                    io(&e)
+                );
+                return Ok(FolderLock { held: None, created });
+            }
+        }
+    }
+}
+
 /// Thesis-style text tables: for each (case, geometry) and output, legs down, missions across.
 pub fn summary(study: &Study, results: &[CaseResult]) -> String {
     let mut out = String::new();
@@ -400,6 +520,26 @@ mod tests {
         let e = write_atomically(d.path(), &[("c.csv", vec![]), ("c.csv", vec![])]).unwrap_err();
         assert!(e.contains("twice"), "{e}");
         assert_eq!(names(d.path()), ["a.csv", "b.csv"]);
+    }
+
+    #[test]
+    fn a_locked_folder_names_its_holder_and_is_free_again_after_release() {
+        let d = tempfile::tempdir().unwrap();
+        let first = super::lock_folder(d.path(), "rdaa sweep a.rdaa --out d").unwrap();
+        let text = std::fs::read_to_string(d.path().join(super::LOCK_NAME)).unwrap();
+        assert_eq!(text, format!("{}\nrdaa sweep a.rdaa --out d\n", std::process::id()));
+        // flock locks belong to the open file, so a second open in this process is refused too.
+        let e = super::lock_folder(d.path(), "rdaa merge").unwrap_err().to_string();
+        assert!(e.contains(&format!("is in use by rdaa sweep a.rdaa --out d (pid {})", std::process::id())), "{e}");
+        assert!(e.contains("use another --out"), "{e}");
+        drop(first);
+        assert_eq!(names(d.path()), Vec::<String>::new(), "the lock file goes with the lock");
+        let again = super::lock_folder(d.path(), "rdaa merge").unwrap();
+        drop(again);
+        // A lock file left by a killed process (no lock held on it) does not block.
+        std::fs::write(d.path().join(super::LOCK_NAME), "4294967295\nrdaa sweep x\n").unwrap();
+        let taken = super::lock_folder(d.path(), "rdaa run").unwrap();
+        drop(taken);
     }
 
     #[test]

@@ -4,15 +4,16 @@
 //! at the precision the thesis prints it with, and compared with the printed string. The
 //! misprints the thesis is known to contain (errata, with their evidence) are data: a cell
 //! listed there must differ from the print and equal the consistent value; any other cell must
-//! match. Both files ship inside the binary so `rdaa compare` works anywhere.
+//! match. Both files (`data/thesis/`, with their source) ship inside the binary so
+//! `rdaa compare` works anywhere.
 
 use std::collections::HashMap;
 use std::path::Path;
 
 use serde::Deserialize;
 
-pub const TABLES_JSON: &str = include_str!("../tests/data/thesis/tables.json");
-pub const ERRATA_JSON: &str = include_str!("../tests/data/thesis/errata.json");
+pub const TABLES_JSON: &str = include_str!("../data/thesis/tables.json");
+pub const ERRATA_JSON: &str = include_str!("../data/thesis/errata.json");
 
 #[derive(Deserialize)]
 struct Tables {
@@ -300,7 +301,10 @@ pub fn compare(dir: &Path) -> Result<Report, String> {
         }
         summaries.push(sum);
     }
-    summaries.sort_by(|a, b| table_order(&a.table).cmp(&table_order(&b.table)));
+    // Table ids are numbers with a dot ("8.3" before "8.16"), not strings; the sort is stable,
+    // so a table's cells keep their column and row order.
+    summaries.sort_by_key(|t| table_order(&t.table));
+    cells.sort_by_key(|c| table_order(&c.table));
     Ok(Report {
         cells,
         tables: summaries,
@@ -312,6 +316,7 @@ pub fn compare(dir: &Path) -> Result<Report, String> {
     })
 }
 
+/// The sort key of a table id: `8.16` is (8, 16).
 fn table_order(t: &str) -> (u32, u32) {
     let (a, b) = t.split_once('.').unwrap_or((t, "0"));
     (a.parse().unwrap_or(0), b.parse().unwrap_or(0))
@@ -364,6 +369,13 @@ mod tests {
         assert_eq!(sci(5.1009e10, 4), "5.1009e+10");
         assert_eq!(format_like(3.74274, "3.7467"), "3.7427");
         assert_eq!(format_like(0.0, "0"), "0");
+    }
+
+    #[test]
+    fn tables_sort_by_number() {
+        let mut ids = vec!["8.16", "8.3", "8.10", "8.9"];
+        ids.sort_by_key(|t| table_order(t));
+        assert_eq!(ids, ["8.3", "8.9", "8.10", "8.16"]);
     }
 
     #[test]

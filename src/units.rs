@@ -316,6 +316,77 @@ pub fn all_symbols() -> Vec<(&'static str, bool)> {
     UNITS.iter().flat_map(|d| d.symbols.iter().map(move |s| (*s, d.prefixable))).collect()
 }
 
+/// The name of the physical quantity a dimension measures, where it has a common one.
+fn quantity_name(d: &Dim) -> Option<&'static str> {
+    const NAMES: [([i32; 7], &str); 18] = [
+        ([0, 0, 0, 0, 0, 0, 0], "dimensionless"),
+        ([1, 0, 0, 0, 0, 0, 0], "length"),
+        ([0, 1, 0, 0, 0, 0, 0], "mass"),
+        ([0, 0, 1, 0, 0, 0, 0], "time"),
+        ([0, 0, 0, 1, 0, 0, 0], "current"),
+        ([0, 0, 0, 0, 1, 0, 0], "temperature"),
+        ([0, 0, 0, 0, 0, 1, 0], "amount"),
+        ([0, 0, 0, 0, 0, 0, 1], "luminous intensity"),
+        ([1, 1, -2, 0, 0, 0, 0], "force"),
+        ([-1, 1, -2, 0, 0, 0, 0], "pressure"),
+        ([2, 1, -2, 0, 0, 0, 0], "energy"),
+        ([2, 1, -3, 0, 0, 0, 0], "power"),
+        ([0, 0, -1, 0, 0, 0, 0], "frequency"),
+        ([0, 0, 1, 1, 0, 0, 0], "charge"),
+        ([2, 1, -3, -1, 0, 0, 0], "voltage"),
+        ([2, 1, -3, -2, 0, 0, 0], "resistance"),
+        ([3, 0, 0, 0, 0, 0, 0], "volume"),
+        ([1, 0, -1, 0, 0, 0, 0], "speed"),
+    ];
+    NAMES.iter().find(|(e, _)| e.iter().zip(&d.0).all(|(a, r)| *r == Ratio::int(*a))).map(|(_, n)| *n)
+}
+
+/// The SI unit a dimension is shown in by `rdaa units`: a named unit where one fits (`J`),
+/// else the product of base units (`m/s`; `1/s` rather than `Hz` for rotation rates).
+fn si_reference(d: &Dim) -> String {
+    if d.is_none() {
+        return String::new();
+    }
+    match named_for(d) {
+        Some(n) if n != "Hz" => n.to_string(),
+        _ => {
+            let s = d.to_string();
+            match s.split_once(" (") {
+                Some((_, base)) => base.trim_end_matches(')').to_string(),
+                None => s,
+            }
+        }
+    }
+}
+
+/// What `rdaa units` prints about the symbols: each unit with its spellings, the quantity it
+/// measures and what one of it is in SI.
+pub fn listing() -> String {
+    let rows: Vec<(String, String, String)> = UNITS
+        .iter()
+        .map(|d| {
+            let unit = def_unit(d, 1.0);
+            let symbols = format!("{}{}", d.symbols.join(", "), if d.prefixable { " *" } else { "" });
+            let quantity = quantity_name(&unit.dim).map_or_else(|| unit.dim.to_string(), String::from);
+            let reference = si_reference(&unit.dim);
+            let mut scale = if reference.is_empty() { format!("{}", unit.scale) } else { format!("{} {reference}", unit.scale) };
+            if unit.offset != 0.0 {
+                scale.push_str(&format!(", zero at {} {reference}", unit.offset));
+            }
+            (symbols, quantity, scale)
+        })
+        .collect();
+    let w0 = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0).max("symbols".len());
+    let w1 = rows.iter().map(|r| r.1.chars().count()).max().unwrap_or(0).max("quantity".len());
+    let mut out = String::from("unit symbols (SI prefixes apply where marked *):\n");
+    out.push_str(&format!("  {:<w0$}  {:<w1$}  one unit in SI\n", "symbols", "quantity"));
+    for (s, q, sc) in rows {
+        // `{:<w$}` pads by chars, so `Ω` and `°C` line up.
+        out.push_str(&format!("  {s:<w0$}  {q:<w1$}  {sc}\n"));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -337,5 +408,20 @@ mod tests {
         let half = m3.pow(Ratio::new(1, 2).unwrap()).unwrap();
         assert_eq!(half.0[0], Ratio::new(3, 2).unwrap());
         assert_eq!(format!("{}", lookup_unit("W").unwrap().dim), "W (m^2*kg/s^3)");
+    }
+
+    #[test]
+    fn the_listing_shows_quantity_and_scale() {
+        let l = listing();
+        let line = |sym: &str| l.lines().find(|x| x.trim_start().starts_with(sym)).unwrap_or_else(|| panic!("{sym} in\n{l}")).to_string();
+        let words = |sym: &str| line(sym).split_whitespace().map(String::from).collect::<Vec<_>>().join(" ");
+        assert_eq!(words("ft,"), "ft, foot, feet length 0.3048 m");
+        assert_eq!(words("Wh"), "Wh * energy 3600 J");
+        assert_eq!(words("L,"), "L, l, litre, liter * volume 0.001 m^3");
+        assert_eq!(words("rpm"), "rpm frequency 0.10471975511965977 1/s");
+        assert_eq!(words("kn,"), "kn, knot speed 0.5144444444444445 m/s");
+        assert_eq!(words("degC"), "degC, °C temperature 1 K, zero at 273.15 K");
+        assert_eq!(words("deg,"), "deg, ° dimensionless 0.017453292519943295");
+        assert!(line("g,").contains(" mass ") && line("g,").ends_with("0.001 kg"), "{}", line("g,"));
     }
 }

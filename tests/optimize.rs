@@ -24,10 +24,9 @@ fn optimize(file: &str, which: &str, out: &Path, extra: &[&str]) -> Output {
 
 /// The rows of a CSV file as maps from column name to field.
 fn rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = text.lines();
-    let header: Vec<String> = lines.next().expect("a header").split(',').map(String::from).collect();
-    lines.map(|l| header.iter().cloned().zip(l.split(',').map(String::from)).collect()).collect()
+    let mut rdr = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let header: Vec<String> = rdr.headers().expect("a header").iter().map(String::from).collect();
+    rdr.records().map(|r| header.iter().cloned().zip(r.expect("valid CSV").iter().map(String::from)).collect()).collect()
 }
 
 fn num(row: &std::collections::HashMap<String, String>, col: &str) -> f64 {
@@ -105,6 +104,13 @@ fn bad_options_are_usage_errors() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
         assert!(std::fs::read_dir(d.path()).unwrap().next().is_none(), "{args:?} wrote files");
     }
+    // More starting designs than the whole budget is refused before anything is allocated
+    // (4e9 starts used to ask for 96 GB).
+    let d = tempfile::tempdir().unwrap();
+    let o = rdaa(&["optimize", FIXTURE, "--sweep", "constrained", "--starts", "4000000000", "--max-evals", "100", "--out", d.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--starts 4000000000 is more than --max-evals 100"), "{}", text(&o));
+    assert!(std::fs::read_dir(d.path()).unwrap().next().is_none(), "nothing written");
     // A file with several sweeps needs --sweep, and says which there are.
     let d = tempfile::tempdir().unwrap();
     let o = rdaa(&["optimize", FIXTURE, "--out", d.path().to_str().unwrap()]);

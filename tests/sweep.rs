@@ -24,6 +24,17 @@ fn read(p: PathBuf) -> Vec<u8> {
     std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
+/// The records of a CSV text (header first), read with the csv crate as rdaa writes them.
+fn csv_rows(text: &str) -> Vec<Vec<String>> {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(text.as_bytes())
+        .records()
+        .map(|r| r.expect("valid CSV").iter().map(String::from).collect())
+        .collect()
+}
+
 fn plan(file: &str, which: &str) -> rdaa::sweep::SweepPlan {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let search = rdaa::loader::SearchPath::new(&[], Some(&path));
@@ -51,9 +62,9 @@ fn points_csv_contract() {
     let o = sweep("grid", d.path(), &[]);
     assert!(o.status.success(), "{}", text(&o));
     let points = String::from_utf8(read(d.path().join("points.csv"))).unwrap();
-    let mut lines = points.lines();
-    assert_eq!(lines.next().unwrap(), "point,mass,radius,kappa,area,E_short,E_hop,cost,feasible,violated");
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(points.lines().next().unwrap(), "point,mass,radius,kappa,area,E_short,E_hop,cost,feasible,violated");
+    let all = csv_rows(&points);
+    let rows: Vec<Vec<&str>> = all[1..].iter().map(|r| r.iter().map(String::as_str).collect()).collect();
     assert_eq!(rows.len(), 4 * 4 * 3, "full factorial of 4 x 4 x 3 levels");
     for (i, r) in rows.iter().enumerate() {
         assert_eq!(r[0], i.to_string(), "rows are in point order");
@@ -63,6 +74,7 @@ fn points_csv_contract() {
     assert_eq!(rows[1][3], "1.1");
     assert_eq!(rows[12][1], "2.0");
     // Radius 0.2 m and 0.3 m violate the disk-area constraint and are kept, flagged.
+    assert!(rows.iter().all(|r| r.len() == 10), "every row has the header's fields");
     let infeasible: Vec<&Vec<&str>> = rows.iter().filter(|r| r[8] == "0").collect();
     assert_eq!(infeasible.len(), 24);
     assert!(infeasible.iter().all(|r| r[9] == "small_disk" && (r[2] == "0.2" || r[2] == "0.3")));
@@ -72,8 +84,8 @@ fn points_csv_contract() {
         assert!((c - (a + b)).abs() <= 1e-12 * c, "{c} vs {a} + {b}");
     }
     // The ranking holds the 5 cheapest feasible points, cheapest first.
-    let ranking = String::from_utf8(read(d.path().join("ranking.csv"))).unwrap();
-    let ranked: Vec<Vec<&str>> = ranking.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let ranking = csv_rows(&String::from_utf8(read(d.path().join("ranking.csv"))).unwrap());
+    let ranked: Vec<Vec<&str>> = ranking[1..].iter().map(|r| r.iter().map(String::as_str).collect()).collect();
     assert_eq!(ranked.len(), 5);
     let mut feasible: Vec<(f64, usize)> =
         rows.iter().filter(|r| r[8] == "1").map(|r| (r[7].parse().unwrap(), r[0].parse().unwrap())).collect();
@@ -112,6 +124,11 @@ fn shards_merge_into_the_single_run_bytes() {
     assert!(sweep("grid", q3.path(), &["--shard", "3/4"]).status.success());
     let o = rdaa(&["merge", "--out", merged.path().to_str().unwrap(), h1.path().to_str().unwrap(), q3.path().to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    // One shard given twice: said in words, not as Rust's Debug output.
+    let o = rdaa(&["merge", "--out", merged.path().to_str().unwrap(), h1.path().to_str().unwrap(), h1.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("is not shard 2/2 of this split (it is shard 1/2)"), "{}", text(&o));
+    assert!(!text(&o).contains("Some("), "{}", text(&o));
 }
 
 #[test]
@@ -147,10 +164,9 @@ fn limit_evaluates_the_first_points() {
     assert!(sweep("grid", whole.path(), &[]).status.success());
     let d = tempfile::tempdir().unwrap();
     assert!(sweep("grid", d.path(), &["--limit", "7"]).status.success());
-    let full = String::from_utf8(read(whole.path().join("points.csv"))).unwrap();
-    let part = String::from_utf8(read(d.path().join("points.csv"))).unwrap();
-    let want: Vec<&str> = full.lines().take(8).collect();
-    assert_eq!(part.lines().collect::<Vec<_>>(), want);
+    let full = csv_rows(&String::from_utf8(read(whole.path().join("points.csv"))).unwrap());
+    let part = csv_rows(&String::from_utf8(read(d.path().join("points.csv"))).unwrap());
+    assert_eq!(part, full[..8]);
 }
 
 #[test]
@@ -223,27 +239,92 @@ fn lanes_compute_the_scalar_bits() {
     assert_eq!(partial[2].index, 19);
 }
 
-/// A real kill (SIGKILL, no chance to clean up) part-way through, then `--resume`: the
-/// result is the same bytes as an uninterrupted run, whenever the kill landed.
+/// The sweep of 10 waves (40,960 points) the interruption and locking tests stop part-way.
+const WAVES: &str = "tests/fixtures/sweeps/waves.rdaa";
+const WAVE: usize = 4096;
+const WAVES_POINTS: usize = 40_960;
+
+fn spawn_sweep(file: &str, out: &Path, extra: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_rdaa"))
+        .args(["sweep", file, "-q", "--out", out.to_str().unwrap()])
+        .args(extra)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Complete rows in a points.csv (lines after the header).
+fn rows_on_disk(points: &Path) -> usize {
+    std::fs::read(points).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count().saturating_sub(1))
+}
+
+/// Waits until the first wave of the sweep is on disk; the run must still be going.
+fn wait_for_first_wave(points: &Path, child: &mut std::process::Child) {
+    let t = std::time::Instant::now();
+    while rows_on_disk(points) < WAVE {
+        assert!(child.try_wait().unwrap().is_none(), "the sweep ended before its first wave was seen");
+        assert!(t.elapsed().as_secs() < 300, "no wave on disk after 5 minutes");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+/// A real kill (SIGKILL, no chance to clean up) after the first wave is on disk, then
+/// `--resume`: the same bytes as an uninterrupted run.
+#[cfg(unix)]
 #[test]
 fn a_killed_sweep_resumes_to_the_same_bytes() {
-    let file = "studies/thesis_sweep.rdaa";
+    use std::os::unix::process::ExitStatusExt as _;
     let whole = tempfile::tempdir().unwrap();
-    let o = rdaa(&["sweep", file, "-q", "--limit", "1500", "--out", whole.path().to_str().unwrap()]);
+    let o = rdaa(&["sweep", WAVES, "-q", "--out", whole.path().to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     let d = tempfile::tempdir().unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rdaa"))
-        .args(["sweep", file, "-q", "--limit", "1500", "--out", d.path().to_str().unwrap()])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(300));
-    let _ = child.kill();
-    let _ = child.wait();
-    let o = rdaa(&["sweep", file, "-q", "--limit", "1500", "--resume", "--out", d.path().to_str().unwrap()]);
+    let mut child = spawn_sweep(WAVES, d.path(), &[]);
+    wait_for_first_wave(&d.path().join("points.csv"), &mut child);
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.signal(), Some(9), "killed, not finished: {status:?}");
+    let rows = rows_on_disk(&d.path().join("points.csv"));
+    assert!((WAVE..WAVES_POINTS).contains(&rows), "{rows} rows after the kill");
+    assert!(!d.path().join("ranking.csv").exists(), "no ranking for an incomplete run");
+    // The killed process's lock file is left behind; its lock died with it.
+    assert!(d.path().join(".rdaa.lock").exists());
+    let o = rdaa(&["sweep", WAVES, "-q", "--resume", "--out", d.path().to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(read(d.path().join("points.csv")), read(whole.path().join("points.csv")));
     assert_eq!(read(d.path().join("ranking.csv")), read(whole.path().join("ranking.csv")));
+    assert!(!d.path().join(".rdaa.lock").exists(), "the lock file goes with the lock");
+}
+
+/// Two sweeps into one folder at once: the second is refused with the holder's pid and
+/// command, and the first one's result is whole (defect 1: it held every point twice).
+#[test]
+fn a_second_sweep_into_a_busy_folder_is_refused_and_nothing_is_lost() {
+    let whole = tempfile::tempdir().unwrap();
+    assert!(rdaa(&["sweep", WAVES, "-q", "--out", whole.path().to_str().unwrap()]).status.success());
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().to_str().unwrap();
+    let mut first = spawn_sweep(WAVES, d.path(), &[]);
+    wait_for_first_wave(&d.path().join("points.csv"), &mut first);
+    let holder = format!("is in use by rdaa sweep {WAVES} -q --out {dir} (pid {})", first.id());
+    for args in [
+        vec!["sweep", WAVES, "-q", "--out", dir],
+        vec!["sweep", WAVES, "-q", "--resume", "--out", dir],
+        vec!["optimize", WAVES, "-q", "--out", dir],
+        vec!["run", "studies/hover_energy.rdaa", "-q", "--out", dir],
+        vec!["merge", "--out", dir, dir],
+    ] {
+        let o = rdaa(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(&holder) && text(&o).contains("use another --out"), "{args:?}: {}", text(&o));
+    }
+    let out = first.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(read(d.path().join("points.csv")), read(whole.path().join("points.csv")));
+    assert_eq!(read(d.path().join("ranking.csv")), read(whole.path().join("ranking.csv")));
+    let mut names: Vec<String> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, ["points.csv", "ranking.csv", "sweep.json"], "no lock file or anything else is left");
 }
 
 #[test]
@@ -267,38 +348,31 @@ fn a_model_parameter_can_be_swept() {
     assert!(head.starts_with("point,mass,radius,rotor.kappa,E_short,cost"), "{}", head.lines().next().unwrap());
 }
 
-/// Ctrl-C (SIGINT) stops after the current wave with exit status 130 and a valid partial
-/// result; `--resume` then completes it to the uninterrupted bytes.
+/// Ctrl-C (SIGINT) after the first wave is on disk stops at a wave's end with exit status
+/// 130 and a valid partial result; `--resume` then completes it to the uninterrupted bytes.
 #[test]
 fn ctrl_c_leaves_a_resumable_result() {
-    let file = "studies/thesis_sweep.rdaa";
     let whole = tempfile::tempdir().unwrap();
-    assert!(rdaa(&["sweep", file, "-q", "--limit", "1500", "--out", whole.path().to_str().unwrap()]).status.success());
+    assert!(rdaa(&["sweep", WAVES, "-q", "--out", whole.path().to_str().unwrap()]).status.success());
     let d = tempfile::tempdir().unwrap();
     // An earlier, complete run in the folder: its ranking must not sit next to the new
     // partial points once --force starts over.
-    assert!(rdaa(&["sweep", file, "-q", "--limit", "20", "--out", d.path().to_str().unwrap()]).status.success());
+    assert!(rdaa(&["sweep", WAVES, "-q", "--limit", "20", "--out", d.path().to_str().unwrap()]).status.success());
     assert!(d.path().join("ranking.csv").exists());
-    let child = Command::new(env!("CARGO_BIN_EXE_rdaa"))
-        .args(["sweep", file, "-q", "--limit", "1500", "--force", "--out", d.path().to_str().unwrap()])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(400));
+    let mut child = spawn_sweep(WAVES, d.path(), &["--force"]);
+    wait_for_first_wave(&d.path().join("points.csv"), &mut child);
     let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
     let out = child.wait_with_output().unwrap();
-    let code = out.status.code();
-    // 130: stopped after a wave; 0: finished first; None: the signal came before the
-    // handler was installed (default action). Resuming must give the same bytes in all cases.
-    assert!(matches!(code, Some(130) | Some(0) | None), "exit {code:?}: {}", String::from_utf8_lossy(&out.stderr));
-    if code == Some(130) {
-        assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"), "the message says how to continue");
-        assert!(!d.path().join("ranking.csv").exists(), "no ranking for an incomplete run");
-    }
-    let o = rdaa(&["sweep", file, "-q", "--limit", "1500", "--resume", "--out", d.path().to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "stopped by Ctrl-C: {err}");
+    assert!(err.contains("--resume"), "the message says how to continue: {err}");
+    assert!(!d.path().join("ranking.csv").exists(), "no ranking for an incomplete run");
+    let rows = rows_on_disk(&d.path().join("points.csv"));
+    assert!((WAVE..WAVES_POINTS).contains(&rows) && rows % WAVE == 0, "{rows} rows: whole waves, not all of them");
+    let o = rdaa(&["sweep", WAVES, "-q", "--resume", "--out", d.path().to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(read(d.path().join("points.csv")), read(whole.path().join("points.csv")));
+    assert_eq!(read(d.path().join("ranking.csv")), read(whole.path().join("ranking.csv")));
 }
 
 #[test]

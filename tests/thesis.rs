@@ -58,23 +58,20 @@ fn tables_in_thesis_layout() {
 fn per_leg_outputs_of_the_whole_study() {
     let dir = tempfile::tempdir().unwrap();
     run_study("studies/thesis.rdaa", dir.path());
-    let text = std::fs::read_to_string(dir.path().join("legs.csv")).unwrap();
-    let mut out = String::new();
-    for (i, line) in text.lines().enumerate() {
-        if i == 0 {
-            out.push_str(line);
-        } else {
-            let cells: Vec<String> = line
-                .split(',')
-                .map(|c| match c.parse::<f64>() {
-                    Ok(x) if c.contains('.') || c.contains('e') || c == "NaN" => format!("{x:.9e}"),
-                    _ => c.to_string(),
-                })
-                .collect();
-            out.push_str(&cells.join(","));
-        }
-        out.push('\n');
+    let mut rdr = csv::ReaderBuilder::new().has_headers(false).from_path(dir.path().join("legs.csv")).unwrap();
+    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+    for (i, rec) in rdr.records().enumerate() {
+        let rec = rec.unwrap();
+        let cells: Vec<String> = rec
+            .iter()
+            .map(|c| match c.parse::<f64>() {
+                Ok(x) if i > 0 && (c.contains('.') || c.contains('e') || c == "NaN") => format!("{x:.9e}"),
+                _ => c.to_string(),
+            })
+            .collect();
+        w.write_record(&cells).unwrap();
     }
+    let out = String::from_utf8(w.into_inner().unwrap()).unwrap();
     insta::with_settings!({snapshot_path => "../snapshots/thesis", prepend_module_to_snapshot => false, omit_expression => true}, {
         insta::assert_snapshot!("legs_all_cases", out);
     });

@@ -19,7 +19,9 @@ use crate::units::Dim;
 use crate::vm::{Code, Lane, LANES};
 
 pub mod optimize;
+pub mod points;
 pub mod run;
+pub use points::{header, units};
 pub use run::{merge, rank_file, run, RunOptions, RunSummary};
 
 /// One varied parameter with its levels in SI.
@@ -824,47 +826,4 @@ fn show(v: f64, scale: f64, offset: f64) -> f64 {
     } else {
         (v - offset) / scale
     }
-}
-
-/// The header of `points.csv`.
-pub fn header(p: &SweepPlan) -> String {
-    let mut cols = vec!["point".to_string()];
-    cols.extend(p.vary.iter().map(|v| v.name.clone()));
-    cols.extend(p.records.iter().map(|c| c.name.clone()));
-    cols.push("cost".into());
-    cols.push("feasible".into());
-    cols.push("violated".into());
-    cols.join(",") + "\n"
-}
-
-/// Units of the `points.csv` columns, in order (for `sweep.json` and plots).
-pub fn units(p: &SweepPlan) -> Vec<String> {
-    let mut u = vec![String::new()];
-    u.extend(p.vary.iter().map(|v| v.unit.clone()));
-    u.extend(p.records.iter().map(|c| c.unit.clone()));
-    u.push(p.cost.unit.clone());
-    u.push(String::new());
-    u.push(String::new());
-    u
-}
-
-/// One CSV line of a point.
-pub fn line(p: &SweepPlan, r: &PointRow, out: &mut String) {
-    use std::fmt::Write as _;
-    let _ = write!(out, "{}", r.index);
-    fields(p, r, out);
-}
-
-/// The fields of a point's line after its index, each after a comma, and the newline.
-pub fn fields(p: &SweepPlan, r: &PointRow, out: &mut String) {
-    for v in &r.values {
-        out.push(',');
-        out.push_str(&crate::output::fmt_f64(*v));
-    }
-    out.push(',');
-    out.push_str(&crate::output::fmt_f64(r.cost));
-    out.push_str(if r.violated.is_empty() { ",1," } else { ",0," });
-    let names: Vec<&str> = r.violated.iter().map(|i| p.constraints[*i].0.as_str()).collect();
-    out.push_str(&names.join(";"));
-    out.push('\n');
 }

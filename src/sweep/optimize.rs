@@ -105,7 +105,27 @@ struct Searcher<'a> {
     seed: u64,
 }
 
+/// Starting designs made and evaluated at a time.
+const START_BLOCK: u64 = 4096;
+
 impl<'a> Searcher<'a> {
+    /// The `i`-th of the `n` designs of the starting Latin hypercube: a pure function of `i`,
+    /// `n` and the seed.
+    fn start_position(&self, i: u64, n: u64) -> Position {
+        self.vars
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let key = super::mix(self.seed.wrapping_add(k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+                let u = (super::permute(i, n, key) as f64 + super::unit_f64(super::mix(key ^ i))) / n as f64;
+                match v {
+                    Var::Continuous { .. } => u,
+                    Var::Listed(levels) => ((u * levels.len() as f64) as usize).min(levels.len() - 1) as f64,
+                }
+            })
+            .collect()
+    }
+
     fn values(&self, x: &Position) -> Vec<f64> {
         self.vars
             .iter()
@@ -291,28 +311,18 @@ pub fn optimize(plan: &SweepPlan, o: &Options) -> Outcome {
         })
         .collect();
     let mut s = Searcher { plan, vars, trace: Vec::new(), seen: HashMap::new(), limit: o.max_evals, seed: o.seed };
-    // Phase 0: a Latin hypercube over the whole space.
+    // Phase 0: a Latin hypercube over the whole space, made and evaluated a block at a time
+    // so that memory follows the evaluations done, not the number asked for.
     let n = o.starts.max(1);
-    let starts: Vec<Position> = (0..n)
-        .map(|i| {
-            s.vars
-                .iter()
-                .enumerate()
-                .map(|(k, v)| {
-                    let key = super::mix(o.seed.wrapping_add(k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-                    let u = (super::permute(i, n, key) as f64 + super::unit_f64(super::mix(key ^ i))) / n as f64;
-                    match v {
-                        Var::Continuous { .. } => u,
-                        Var::Listed(levels) => ((u * levels.len() as f64) as usize).min(levels.len() - 1) as f64,
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    let ids = s.evaluate(0, &starts);
+    let mut ranked: Vec<(Position, u64)> = Vec::new();
+    let mut i = 0;
+    while i < n && s.budget_left() > 0 {
+        let block: Vec<Position> = (i..n.min(i + START_BLOCK)).map(|i| s.start_position(i, n)).collect();
+        i += block.len() as u64;
+        let ids = s.evaluate(0, &block);
+        ranked.extend(block.into_iter().zip(ids).filter_map(|(x, id)| id.map(|id| (x, id))).filter(|(_, id)| s.cost_of(*id).is_finite()));
+    }
     // The best distinct feasible starts, cheapest first (ties: earlier).
-    let mut ranked: Vec<(Position, u64)> =
-        starts.into_iter().zip(ids).filter_map(|(x, id)| id.map(|id| (x, id))).filter(|(_, id)| s.cost_of(*id).is_finite()).collect();
     ranked.sort_by(|a, b| s.cost_of(a.1).total_cmp(&s.cost_of(b.1)).then(a.1.cmp(&b.1)));
     ranked.dedup_by_key(|(_, id)| *id);
     let mut searches = Vec::new();
@@ -364,30 +374,38 @@ struct SearchJson {
     moves: Vec<(u64, u64)>,
 }
 
-/// The header fields after the index column of `points.csv`.
-fn columns_after_index(plan: &SweepPlan) -> String {
-    let h = super::header(plan);
-    h.split_once(',').map_or(String::new(), |(_, rest)| rest.to_string())
+/// `lead` and then the columns of `points.csv` after its index.
+fn columns(plan: &SweepPlan, lead: &[&str]) -> Vec<String> {
+    lead.iter().map(|s| s.to_string()).chain(super::points::header_fields(plan).into_iter().skip(1)).collect()
+}
+
+/// A CSV table of the given header and evaluations (`lead` gives each row's first fields).
+fn table<'e>(plan: &SweepPlan, head: &[String], rows: impl Iterator<Item = (Vec<String>, &'e PointRow)>) -> Result<Vec<u8>, String> {
+    let mut w = crate::output::csv_writer(Vec::new());
+    let write = || -> csv::Result<()> {
+        w.write_record(head)?;
+        for (lead, r) in rows {
+            super::points::write_row(&mut w, plan, &lead, r)?;
+        }
+        Ok(())
+    };
+    write().map_err(|e| format!("internal error: cannot write a table to memory: {e}"))?;
+    w.into_inner().map_err(|e| format!("internal error: {e}"))
 }
 
 /// `optimum.csv` (the best feasible design, or no row), `trace.csv` (every evaluation,
 /// with the search it belongs to, 0 for the starting sample) and `optimize.json`, written
 /// as one set.
 pub fn write(plan: &SweepPlan, o: &Options, out: &Outcome, dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>, String> {
-    let rest = columns_after_index(plan);
-    let mut optimum = format!("evaluation,{rest}");
-    if let Some(b) = out.best {
-        let r = &out.trace[b as usize].row;
-        optimum.push_str(&r.index.to_string());
-        super::fields(plan, r, &mut optimum);
-    }
-    let mut trace = format!("evaluation,search,{rest}");
-    for e in &out.trace {
-        trace.push_str(&format!("{},{}", e.row.index, e.phase));
-        super::fields(plan, &e.row, &mut trace);
-    }
-    let mut columns: Vec<String> = vec!["evaluation".into()];
-    columns.extend(rest.trim_end().split(',').map(String::from));
+    let head = columns(plan, &["evaluation"]);
+    let best = out.best.map(|b| &out.trace[b as usize].row);
+    let optimum = table(plan, &head, best.into_iter().map(|r| (vec![r.index.to_string()], r)))?;
+    let trace = table(
+        plan,
+        &columns(plan, &["evaluation", "search"]),
+        out.trace.iter().map(|e| (vec![e.row.index.to_string(), e.phase.to_string()], &e.row)),
+    )?;
+    let columns = head;
     let mut units = super::units(plan);
     units[0] = String::new();
     let manifest = Manifest {
@@ -418,10 +436,7 @@ pub fn write(plan: &SweepPlan, o: &Options, out: &Outcome, dir: &std::path::Path
     };
     let mut json = serde_json::to_vec_pretty(&manifest).map_err(|e| e.to_string())?;
     json.push(b'\n');
-    crate::output::write_atomically(
-        dir,
-        &[("optimum.csv", optimum.into_bytes()), ("trace.csv", trace.into_bytes()), ("optimize.json", json)],
-    )
+    crate::output::write_atomically(dir, &[("optimum.csv", optimum), ("trace.csv", trace), ("optimize.json", json)])
 }
 
 /// A short report of the outcome for the terminal.

@@ -6,6 +6,7 @@
 
 use std::collections::BinaryHeap;
 use std::io::{BufRead, BufReader, Read, Seek, SeekFrom, Write};
+
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -14,7 +15,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{header, line, units, Evaluator, SweepPlan};
+use super::points::{header, header_fields, rows_text, units};
+use super::{Evaluator, SweepPlan};
 
 /// Points per rayon task: enough work (each point is thousands of steps) to hide scheduling.
 const CHUNK: u64 = 64;
@@ -125,24 +127,23 @@ fn resume_point(path: &Path, head: &str, start: u64) -> Result<Option<u64>, Stri
     if keep < len {
         f.set_len(keep).map_err(|e| e.to_string())?;
     }
-    // Count rows and check the last index.
+    // Count rows and check that each is the next point.
     f.seek(SeekFrom::Start(0)).map_err(|e| e.to_string())?;
     let mut rows = 0u64;
-    for (i, l) in BufReader::new(&mut f).lines().enumerate() {
-        let l = l.map_err(|e| e.to_string())?;
-        if i == 0 {
+    let mut rdr = crate::output::csv_reader(BufReader::new(&mut f));
+    let mut rec = csv::StringRecord::new();
+    let mut first = true;
+    while rdr.read_record(&mut rec).map_err(|e| format!("{}: {e}", path.display()))? {
+        if std::mem::take(&mut first) {
             continue;
         }
-        let idx: u64 = l
-            .split(',')
-            .next()
-            .and_then(|x| x.parse().ok())
-            .ok_or_else(|| format!("{}: row {} has no point index", path.display(), i + 1))?;
+        let line = rec.position().map_or(0, |p| p.line());
+        let idx: u64 =
+            rec.get(0).and_then(|x| x.parse().ok()).ok_or_else(|| format!("{}: line {line} has no point index", path.display()))?;
         if idx != start + rows {
             return Err(format!(
-                "{}: row {} is point {idx}, expected {}; the file is not a clean prefix",
+                "{}: line {line} is point {idx}, expected {}; the file is not a clean prefix",
                 path.display(),
-                i + 1,
                 start + rows
             ));
         }
@@ -165,7 +166,7 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
         end,
         shard: opts.shard,
         limit: opts.limit,
-        columns: head.trim_end().split(',').map(String::from).collect(),
+        columns: header_fields(plan),
         units: units(plan),
         rank: plan.rank,
         complete: false,
@@ -249,25 +250,22 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
         }
         let wave_end = (next + CHUNK * WAVE_CHUNKS).min(end);
         let chunks: Vec<(u64, u64)> = (next..wave_end).step_by(CHUNK as usize).map(|a| (a, (a + CHUNK).min(wave_end))).collect();
-        let texts: Vec<String> = chunks
+        let texts: Vec<Vec<u8>> = chunks
             .par_iter()
             .map(|&(a, b)| {
                 let mut ev = Evaluator::new(plan);
-                let mut s = String::with_capacity(((b - a) * 200) as usize);
+                let mut rows = Vec::with_capacity((b - a) as usize);
                 let mut i = a;
                 while i < b {
                     let n = ((b - i) as usize).min(crate::vm::LANES);
-                    for r in ev.eval_batch(i, n) {
-                        line(plan, &r, &mut s);
-                    }
+                    rows.extend(ev.eval_batch(i, n));
                     i += n as u64;
                 }
-                s
+                rows_text(plan, &rows)
             })
             .collect();
         for t in &texts {
-            file.write_all(t.as_bytes())
-                .map_err(|e| format!("cannot write {}: {}", points_path.display(), crate::loader::io_reason(&e)))?;
+            file.write_all(t).map_err(|e| format!("cannot write {}: {}", points_path.display(), crate::loader::io_reason(&e)))?;
         }
         if last_sync.elapsed().as_secs() >= 10 {
             let _ = file.sync_data();
@@ -298,14 +296,18 @@ pub fn rank_file(points: &Path, out: &Path, n: usize) -> Result<u64, String> {
     let (text, feasible) = ranking(points, n)?;
     let dir = out.parent().unwrap_or(Path::new("."));
     let name = out.file_name().unwrap().to_string_lossy().into_owned();
-    crate::output::write_atomically(dir, &[(name.as_str(), text.into_bytes())])?;
+    crate::output::write_atomically(dir, &[(name.as_str(), text)])?;
     Ok(feasible)
 }
 
-/// The text of `ranking.csv` for the points in `points`, and the number of feasible points.
-fn ranking(points: &Path, n: usize) -> Result<(String, u64), String> {
-    #[derive(PartialEq)]
-    struct Key(f64, u64, String);
+/// The bytes of `ranking.csv` for the points in `points`, and the number of feasible points.
+fn ranking(points: &Path, n: usize) -> Result<(Vec<u8>, u64), String> {
+    struct Key(f64, u64, csv::StringRecord);
+    impl PartialEq for Key {
+        fn eq(&self, o: &Self) -> bool {
+            self.cmp(o) == std::cmp::Ordering::Equal
+        }
+    }
     impl Eq for Key {}
     impl PartialOrd for Key {
         fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
@@ -319,37 +321,46 @@ fn ranking(points: &Path, n: usize) -> Result<(String, u64), String> {
             self.0.partial_cmp(&o.0).unwrap_or(std::cmp::Ordering::Equal).then(self.1.cmp(&o.1))
         }
     }
+    let bad = |e: csv::Error| format!("{}: {e}", points.display());
     let f = std::fs::File::open(points).map_err(|e| format!("cannot read {}: {}", points.display(), crate::loader::io_reason(&e)))?;
-    let mut lines = BufReader::new(f).lines();
-    let head = lines.next().ok_or("points.csv is empty")?.map_err(|e| e.to_string())?;
-    let cols: Vec<&str> = head.split(',').collect();
-    let ci = cols.iter().position(|c| *c == "cost").ok_or("points.csv has no cost column")?;
-    let fi = cols.iter().position(|c| *c == "feasible").ok_or("points.csv has no feasible column")?;
+    let mut rdr = crate::output::csv_reader(BufReader::new(f));
+    let mut head = csv::StringRecord::new();
+    if !rdr.read_record(&mut head).map_err(bad)? {
+        return Err(format!("{} is empty", points.display()));
+    }
+    let ci = head.iter().position(|c| c == "cost").ok_or_else(|| format!("{} has no cost column", points.display()))?;
+    let fi = head.iter().position(|c| c == "feasible").ok_or_else(|| format!("{} has no feasible column", points.display()))?;
     let mut heap: BinaryHeap<Key> = BinaryHeap::new();
     let mut feasible = 0;
-    for l in lines {
-        let l = l.map_err(|e| e.to_string())?;
-        let f: Vec<&str> = l.split(',').collect();
-        if f.get(fi) != Some(&"1") {
+    let mut rec = csv::StringRecord::new();
+    while rdr.read_record(&mut rec).map_err(bad)? {
+        if rec.get(fi) != Some("1") {
             continue;
         }
-        let Some(Ok(cost)) = f.get(ci).map(|x| x.parse::<f64>()) else { continue };
+        let Some(Ok(cost)) = rec.get(ci).map(|x| x.parse::<f64>()) else { continue };
         if cost.is_nan() {
             continue;
         }
         feasible += 1;
-        let idx: u64 = f[0].parse().unwrap_or(u64::MAX);
-        heap.push(Key(cost, idx, l));
+        let idx: u64 = rec.get(0).and_then(|x| x.parse().ok()).unwrap_or(u64::MAX);
+        heap.push(Key(cost, idx, rec.clone()));
         if heap.len() > n {
             heap.pop();
         }
     }
     let mut best = heap.into_sorted_vec();
     best.truncate(n);
-    let mut text = format!("rank,{head}\n");
-    for (i, k) in best.iter().enumerate() {
-        text.push_str(&format!("{},{}\n", i + 1, k.2));
-    }
+    let mut w = crate::output::csv_writer(Vec::new());
+    let written = (|| -> csv::Result<()> {
+        w.write_record(std::iter::once("rank").chain(head.iter()))?;
+        for (i, k) in best.iter().enumerate() {
+            w.write_record(std::iter::once((i + 1).to_string().as_str()).chain(k.2.iter()))?;
+        }
+        w.flush()?;
+        Ok(())
+    })();
+    written.map_err(|e| format!("internal error: cannot write a ranking to memory: {e}"))?;
+    let text = w.into_inner().map_err(|e| format!("internal error: {e}"))?;
     Ok((text, feasible))
 }
 
@@ -374,7 +385,11 @@ pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>, force: bool) -
     let mut expect = 0;
     for (i, (m, d)) in ms.iter().enumerate() {
         if m.shard != Some((i as u64 + 1, n)) {
-            return Err(format!("{} is not shard {}/{n} of this split (it is {:?})", d.display(), i + 1, m.shard));
+            let is = match m.shard {
+                Some((k, of)) => format!("it is shard {k}/{of}"),
+                None => "it is not a shard".into(),
+            };
+            return Err(format!("{} is not shard {}/{n} of this split ({is})", d.display(), i + 1));
         }
         if m.fingerprint != first.fingerprint || m.columns != first.columns || m.limit != first.limit {
             return Err(format!("{} holds a different sweep than {}", d.display(), ms[0].1.display()));
@@ -400,50 +415,15 @@ pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>, force: bool) -
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {}", out.display(), crate::loader::io_reason(&e)))?;
     let tmp = crate::output::temp_name(out, "points.csv");
     let res = (|| -> Result<u64, String> {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(|e| e.to_string())?);
+        let file = std::fs::File::create(&tmp).map_err(|e| format!("cannot write {}: {}", tmp.display(), crate::loader::io_reason(&e)))?;
+        let mut w = crate::output::csv_writer(std::io::BufWriter::new(file));
         let mut rows = 0u64;
         for (i, (m, d)) in ms.iter().enumerate() {
-            let path = d.join("points.csv");
-            let f = std::fs::File::open(&path).map_err(|e| format!("cannot read {}: {}", path.display(), crate::loader::io_reason(&e)))?;
-            let mut next = m.start;
-            let columns = m.columns.join(",");
-            for (j, l) in BufReader::new(f).lines().enumerate() {
-                let l = l.map_err(|e| e.to_string())?;
-                if j == 0 {
-                    // The header is the manifest's: a points.csv copied from another sweep
-                    // (or edited) is not merged.
-                    if l != columns {
-                        return Err(format!("{}: its header is not the columns of its sweep.json", path.display()));
-                    }
-                    if i > 0 {
-                        continue;
-                    }
-                } else {
-                    if l.split(',').count() != m.columns.len() {
-                        return Err(format!(
-                            "{} line {}: {} fields, the header has {}",
-                            path.display(),
-                            j + 1,
-                            l.split(',').count(),
-                            m.columns.len()
-                        ));
-                    }
-                    // Every row is the next point of its shard.
-                    let index = l.split(',').next().and_then(|x| x.parse::<u64>().ok());
-                    if index != Some(next) || next >= m.end {
-                        return Err(format!("{} line {}: expected point {next} of {}..{}", path.display(), j + 1, m.start, m.end));
-                    }
-                    next += 1;
-                    rows += 1;
-                }
-                w.write_all(l.as_bytes()).and_then(|_| w.write_all(b"\n")).map_err(|e| e.to_string())?;
-            }
-            if next != m.end {
-                return Err(format!("{} holds points {}..{next}, its manifest says {}..{}", path.display(), m.start, m.start, m.end));
-            }
+            rows += copy_shard(&mut w, m, &d.join("points.csv"), i == 0)?;
         }
-        w.flush().map_err(|e| e.to_string())?;
-        w.get_ref().sync_all().map_err(|e| e.to_string())?;
+        let file = w.into_inner().map_err(|e| format!("cannot write {}: {}", tmp.display(), e.error()))?;
+        let file = file.into_inner().map_err(|e| format!("cannot write {}: {}", tmp.display(), e.error()))?;
+        file.sync_all().map_err(|e| e.to_string())?;
         Ok(rows)
     })();
     let merged = Manifest { shard: None, start: 0, end: expect, complete: true, ..first };
@@ -457,6 +437,44 @@ pub fn merge(shards: &[PathBuf], out: &Path, rank: Option<usize>, force: bool) -
     };
     let mut manifest = serde_json::to_vec_pretty(&merged).map_err(|e| e.to_string())?;
     manifest.push(b'\n');
-    crate::output::write_set(out, &[("sweep.json", manifest), ("ranking.csv", ranking_text.into_bytes())], &[(tmp, "points.csv")])?;
+    crate::output::write_set(out, &[("sweep.json", manifest), ("ranking.csv", ranking_text)], &[(tmp, "points.csv")])?;
     Ok((rows, feasible))
+}
+
+/// Appends the rows of one shard's `points.csv` to `w` (and its header, for the first),
+/// checking that the header is its manifest's columns and that every row is the shard's
+/// next point. Returns the number of rows.
+fn copy_shard<W: Write>(w: &mut csv::Writer<W>, m: &Manifest, path: &Path, with_header: bool) -> Result<u64, String> {
+    let f = std::fs::File::open(path).map_err(|e| format!("cannot read {}: {}", path.display(), crate::loader::io_reason(&e)))?;
+    let mut rdr = crate::output::csv_reader(BufReader::new(f));
+    let mut rec = csv::ByteRecord::new();
+    let written = |e: csv::Error| format!("cannot write the merged points: {e}");
+    // The header is the manifest's: a points.csv copied from another sweep (or edited) is
+    // not merged.
+    if !rdr.read_byte_record(&mut rec).map_err(|e| format!("{}: {e}", path.display()))?
+        || rec.iter().ne(m.columns.iter().map(|c| c.as_bytes()))
+    {
+        return Err(format!("{}: its header is not the columns of its sweep.json", path.display()));
+    }
+    if with_header {
+        w.write_byte_record(&rec).map_err(written)?;
+    }
+    let mut next = m.start;
+    while rdr.read_byte_record(&mut rec).map_err(|e| format!("{}: {e}", path.display()))? {
+        let line = rec.position().map_or(0, |p| p.line());
+        if rec.len() != m.columns.len() {
+            return Err(format!("{} line {line}: {} fields, the header has {}", path.display(), rec.len(), m.columns.len()));
+        }
+        // Every row is the next point of its shard.
+        let index = std::str::from_utf8(&rec[0]).ok().and_then(|x| x.parse::<u64>().ok());
+        if index != Some(next) || next >= m.end {
+            return Err(format!("{} line {line}: expected point {next} of {}..{}", path.display(), m.start, m.end));
+        }
+        next += 1;
+        w.write_byte_record(&rec).map_err(written)?;
+    }
+    if next != m.end {
+        return Err(format!("{} holds points {}..{next}, its manifest says {}..{}", path.display(), m.start, m.start, m.end));
+    }
+    Ok(next - m.start)
 }
