@@ -16,6 +16,17 @@ fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
+/// The records of a CSV file (header first), read with the csv crate.
+fn csv_rows(path: &Path) -> Vec<Vec<String>> {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_path(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .records()
+        .map(|r| r.expect("valid CSV").iter().map(String::from).collect())
+        .collect()
+}
+
 #[test]
 fn same_bytes_with_one_and_two_threads() {
     let d1 = tempfile::tempdir().unwrap();
@@ -53,21 +64,18 @@ fn output_contract_columns() {
     let d = tempfile::tempdir().unwrap();
     let o = rdaa(&["run", "studies/thesis.rdaa", "-q", "--out", d.path().to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
-    let legs = std::fs::read_to_string(d.path().join("legs.csv")).unwrap();
-    let header: Vec<&str> = legs.lines().next().unwrap().split(',').collect();
+    let legs = csv_rows(&d.path().join("legs.csv"));
     for c in ["case", "geometry", "mission", "leg", "duration_s", "mdot_end_kg_s", "fuel_kg"] {
-        assert!(header.contains(&c), "legs.csv has {c}");
+        assert!(legs[0].iter().any(|h| h == c), "legs.csv has {c}");
     }
-    let missions = std::fs::read_to_string(d.path().join("missions.csv")).unwrap();
-    let mh: Vec<&str> = missions.lines().next().unwrap().split(',').collect();
+    let missions = csv_rows(&d.path().join("missions.csv"));
     for c in ["case", "geometry", "mission", "fuel_kg", "final_mass_kg"] {
-        assert!(mh.contains(&c), "missions.csv has {c}");
+        assert!(missions[0].iter().any(|h| h == c), "missions.csv has {c}");
     }
     // Legs are numbered from 1 and cases are the three models.
-    let first = legs.lines().nth(1).unwrap();
-    assert!(first.starts_with("model_one,point_mass,mission_1,1,"), "{first}");
+    assert_eq!(legs[1][..4], ["model_one", "point_mass", "mission_1", "1"]);
     for case in ["model_one", "model_two", "model_three"] {
-        assert!(missions.lines().any(|l| l.starts_with(&format!("{case},"))), "missions.csv has case {case}");
+        assert!(missions.iter().any(|r| r[0] == case), "missions.csv has case {case}");
     }
 }
 
@@ -120,9 +128,8 @@ study s {{
     let out = dir.path().join("out");
     let o = rdaa(&["run", study.to_str().unwrap(), "--models", models.to_str().unwrap(), "-q", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
-    let missions = std::fs::read_to_string(out.join("missions.csv")).unwrap();
-    let row = missions.lines().nth(1).unwrap();
-    let p: f64 = row.split(',').nth_back(1).unwrap().parse().unwrap();
+    let missions = csv_rows(&out.join("missions.csv"));
+    let p: f64 = missions[1][missions[1].len() - 2].parse().unwrap();
     let t: f64 = 2.0 * 9.80665;
     let expect = t * (t / (2.0 * 1.225 * std::f64::consts::PI * 0.04)).sqrt();
     assert!((p - expect).abs() < 1e-9 * expect, "hover power {p} W, expected {expect} W");
@@ -168,6 +175,10 @@ fn exit_codes() {
     assert_eq!(rdaa(&["check", "studies"]).status.code(), Some(2), "a directory is an I/O error");
     assert_eq!(rdaa(&["check", "studies/thesis.rdaa"]).status.code(), Some(0));
     assert_eq!(rdaa(&["run", "studies/thesis.rdaa", "--threads", "0"]).status.code(), Some(2));
+    // Defect 6: a thread count no machine has is a usage error, not threads spawned without end.
+    let o = rdaa(&["run", "studies/thesis.rdaa", "--threads", "99999999999"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("at most") && text(&o).contains("threads"), "{}", text(&o));
     let o = rdaa(&["--help"]);
     assert_eq!(o.status.code(), Some(0));
     for sub in ["check", "run", "graph", "models", "units", "compare", "sweep", "merge", "optimize", "plot", "disasm"] {
@@ -206,6 +217,18 @@ fn compare_reports_the_thesis_match() {
     assert!(o.status.success(), "{t}");
     assert!(t.contains("all        342     0           6  (348 cells)"), "{t}");
     assert!(!t.contains("UNEXPECTED"), "{t}");
+    // Tables in number order, not as strings (8.16 used to come before 8.3).
+    let differing: Vec<&str> =
+        t.lines().skip_while(|l| !l.starts_with("cells that differ")).skip(1).map(|l| l.split_whitespace().next().unwrap()).collect();
+    assert_eq!(differing, ["8.3", "8.4", "8.5", "8.5", "8.6", "8.16"], "{t}");
+    let json = String::from_utf8(rdaa(&["compare", "--json", d.path().to_str().unwrap()]).stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let tables: Vec<&str> = v["cells"].as_array().unwrap().iter().map(|c| c["table"].as_str().unwrap()).collect();
+    let key = |t: &str| -> (u32, u32) {
+        let (a, b) = t.split_once('.').unwrap();
+        (a.parse().unwrap(), b.parse().unwrap())
+    };
+    assert!(tables.windows(2).all(|w| key(w[0]) <= key(w[1])), "cells in table order");
 }
 
 /// Width and height of a PNG, from its IHDR chunk.
@@ -287,11 +310,9 @@ fn uav_challenge_study_tells_which_design_meets_the_mission() {
     let d = tempfile::tempdir().unwrap();
     let o = rdaa(&["run", "studies/uav_challenge.rdaa", "-q", "--out", d.path().to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
-    let m = std::fs::read_to_string(d.path().join("missions.csv")).unwrap();
-    let head: Vec<&str> = m.lines().next().unwrap().split(',').collect();
-    let ri = head.iter().position(|c| *c == "reserve_pct").unwrap();
-    let reserve =
-        |geo: &str| -> f64 { m.lines().find(|l| l.split(',').nth(1) == Some(geo)).unwrap().split(',').nth(ri).unwrap().parse().unwrap() };
+    let m = csv_rows(&d.path().join("missions.csv"));
+    let ri = m[0].iter().position(|c| c == "reserve_pct").unwrap();
+    let reserve = |geo: &str| -> f64 { m.iter().find(|r| r[1] == geo).unwrap()[ri].parse().unwrap() };
     assert!(reserve("heli_small") < 0.0, "the small battery runs out");
     assert!(reserve("heli_long") > 10.0, "the long rotor lands with a reserve");
 }
@@ -404,4 +425,144 @@ fn plot_hover_with_a_module_lacking_an_output_is_an_error() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("has no output `disk_loading`"), "{}", text(&o));
+}
+
+/// Defect 2: `rdaa run ... --out DIR | true` wrote nothing. The files come first; a closed
+/// standard output then stops the printing quietly.
+#[test]
+fn a_closed_stdout_does_not_stop_the_files() {
+    let (d, reference) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    assert!(rdaa(&["run", "studies/thesis.rdaa", "-q", "--out", reference.path().to_str().unwrap()]).status.success());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rdaa"))
+        .args(["run", "studies/thesis.rdaa", "--out", d.path().to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // closed before rdaa prints anything
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.is_empty(), "stopped quietly: {err}");
+    for f in ["legs.csv", "missions.csv"] {
+        assert_eq!(std::fs::read(d.path().join(f)).unwrap(), std::fs::read(reference.path().join(f)).unwrap(), "{f}");
+    }
+}
+
+/// Every positional argument of every subcommand says what it is in `--help`.
+#[test]
+fn positional_arguments_are_described() {
+    for sub in ["check", "run", "graph", "models", "sweep", "merge", "optimize", "compare", "disasm"] {
+        let help = String::from_utf8(rdaa(&[sub, "--help"]).stdout).unwrap();
+        let args: Vec<&str> = help.lines().skip_while(|l| *l != "Arguments:").skip(1).take_while(|l| !l.is_empty()).collect();
+        assert!(!args.is_empty(), "`rdaa {sub} --help` lists its arguments:\n{help}");
+        for a in args {
+            let (name, what) = a.trim().split_once("  ").unwrap_or((a.trim(), ""));
+            assert!(!what.trim().is_empty(), "`rdaa {sub} --help`: {name} has no description");
+        }
+    }
+}
+
+#[test]
+fn units_shows_each_symbols_quantity_and_size() {
+    let o = rdaa(&["units"]);
+    assert!(o.status.success());
+    let t = String::from_utf8(o.stdout).unwrap();
+    let line = |start: &str| {
+        t.lines()
+            .find(|l| l.trim_start().starts_with(start))
+            .unwrap_or_else(|| panic!("{start}:\n{t}"))
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    assert_eq!(line("ft,"), "ft, foot, feet length 0.3048 m");
+    assert_eq!(line("W *"), "W * power 1 W");
+    assert_eq!(line("min "), "min time 60 s");
+    assert!(t.contains("functions: "), "{t}");
+}
+
+/// "1 missions" and friends: counts agree with their nouns.
+#[test]
+fn counts_agree_with_their_nouns() {
+    let o = rdaa(&["check", "studies/hover_energy.rdaa"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("1 case (1 program), 1 mission, 1 model module, 0 dimension departures"), "{}", text(&o));
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("one.rdaa");
+    std::fs::write(&f, "mission m { start (0 m, 0 m) hover \"h\" for 10 s }\ngeometry g { mass = 1 kg }\n").unwrap();
+    let o = rdaa(&["check", f.to_str().unwrap()]);
+    assert!(text(&o).contains("1 geometry, 1 mission"), "{}", text(&o));
+}
+
+/// A label with a comma (strings cannot hold a quote) is quoted in legs.csv and read back whole.
+#[test]
+fn a_label_with_a_comma_is_quoted() {
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("s.rdaa");
+    std::fs::write(
+        &f,
+        r#"mission m { start (0 m, 0 m) hover "wait, then go" for 10 s }
+geometry g { mass = 1 kg }
+pipeline p {
+  state e: J = 0 J
+  rate e = geometry.mass * 1 W/kg
+  output E = end(e) [J]
+}
+study s {
+  integrator euler step 1 s
+  run p on g over m
+}
+"#,
+    )
+    .unwrap();
+    let out = d.path().join("out");
+    let o = rdaa(&["run", f.to_str().unwrap(), "-q", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let legs = csv_rows(&out.join("legs.csv"));
+    let li = legs[0].iter().position(|c| c == "label").unwrap();
+    assert_eq!(legs[1][li], "wait, then go");
+    assert!(std::fs::read_to_string(out.join("legs.csv")).unwrap().contains(",\"wait, then go\","));
+}
+
+/// The folders the README's examples write are ignored by git, and the library embeds no
+/// file from tests/ (the data the binary needs lives under data/).
+#[test]
+fn readme_outputs_are_ignored_and_the_library_embeds_no_test_data() {
+    let readme = std::fs::read_to_string(repo("README.md")).unwrap();
+    let ignore = std::fs::read_to_string(repo(".gitignore")).unwrap();
+    let mut folders: Vec<&str> = readme
+        .split("--out ")
+        .skip(1)
+        .filter_map(|r| r.split_whitespace().next())
+        .filter(|f| f.ends_with('/') && !f.contains('<'))
+        .collect();
+    folders.sort();
+    folders.dedup();
+    assert!(folders.len() >= 4, "{folders:?}");
+    for f in folders {
+        let top = f.split('/').next().unwrap();
+        assert!(
+            ignore.lines().any(|l| l.trim_end_matches('/') == format!("/{top}")),
+            "README writes {f}; .gitignore does not list /{top}/"
+        );
+    }
+    assert!(readme.contains("cargo install --path ."), "the README says how to put rdaa on the PATH");
+    let mut stack = vec![repo("src")];
+    while let Some(dir) = stack.pop() {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let t = std::fs::read_to_string(&p).unwrap();
+                assert!(
+                    !t.contains("include_str!(\"../tests") && !t.contains("include_bytes!(\"../tests"),
+                    "{} embeds a file from tests/",
+                    p.display()
+                );
+            }
+        }
+    }
 }

@@ -107,7 +107,18 @@ fn bad_options_are_usage_errors() {
     // More starting designs than the whole budget is refused before anything is allocated
     // (4e9 starts used to ask for 96 GB).
     let d = tempfile::tempdir().unwrap();
-    let o = rdaa(&["optimize", FIXTURE, "--sweep", "constrained", "--starts", "4000000000", "--max-evals", "100", "--out", d.path().to_str().unwrap()]);
+    let o = rdaa(&[
+        "optimize",
+        FIXTURE,
+        "--sweep",
+        "constrained",
+        "--starts",
+        "4000000000",
+        "--max-evals",
+        "100",
+        "--out",
+        d.path().to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("--starts 4000000000 is more than --max-evals 100"), "{}", text(&o));
     assert!(std::fs::read_dir(d.path()).unwrap().next().is_none(), "nothing written");

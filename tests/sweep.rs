@@ -322,7 +322,8 @@ fn a_second_sweep_into_a_busy_folder_is_refused_and_nothing_is_lost() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(read(d.path().join("points.csv")), read(whole.path().join("points.csv")));
     assert_eq!(read(d.path().join("ranking.csv")), read(whole.path().join("ranking.csv")));
-    let mut names: Vec<String> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> =
+        std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     names.sort();
     assert_eq!(names, ["points.csv", "ranking.csv", "sweep.json"], "no lock file or anything else is left");
 }
