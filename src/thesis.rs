@@ -359,33 +359,6 @@ pub fn render(r: &Report) -> String {
     s
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn matlab_style_exponents() {
-        assert_eq!(sci(2.1504e-8, 4), "2.1504e-08");
-        assert_eq!(sci(5.1009e10, 4), "5.1009e+10");
-        assert_eq!(format_like(3.74274, "3.7467"), "3.7427");
-        assert_eq!(format_like(0.0, "0"), "0");
-    }
-
-    #[test]
-    fn tables_sort_by_number() {
-        let mut ids = vec!["8.16", "8.3", "8.10", "8.9"];
-        ids.sort_by_key(|t| table_order(t));
-        assert_eq!(ids, ["8.3", "8.9", "8.10", "8.16"]);
-    }
-
-    #[test]
-    fn verdicts() {
-        assert_eq!(verdict(9.564250264e-06, "9.5643e-06", &format_like(9.564250264e-06, "9.5643e-06")), Verdict::Match);
-        assert_eq!(verdict(3.7427, "3.7428", "3.7427"), Verdict::Near);
-        assert_eq!(verdict(3.7427, "3.7467", "3.7427"), Verdict::Mismatch);
-    }
-}
-
 /// One table in the thesis's layout: legs down, the printed column labels across, our values
 /// at the printed precision; `*` marks a cell that differs from the print (with its erratum).
 pub fn layout(r: &Report, table: &str) -> String {
@@ -430,4 +403,31 @@ pub fn layout(r: &Report, table: &str) -> String {
 /// Table ids in the comparison, in thesis order.
 pub fn table_ids(r: &Report) -> Vec<String> {
     r.tables.iter().map(|t| t.table.clone()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matlab_style_exponents() {
+        assert_eq!(sci(2.1504e-8, 4), "2.1504e-08");
+        assert_eq!(sci(5.1009e10, 4), "5.1009e+10");
+        assert_eq!(format_like(3.74274, "3.7467"), "3.7427");
+        assert_eq!(format_like(0.0, "0"), "0");
+    }
+
+    #[test]
+    fn tables_sort_by_number() {
+        let mut ids = vec!["8.16", "8.3", "8.10", "8.9"];
+        ids.sort_by_key(|t| table_order(t));
+        assert_eq!(ids, ["8.3", "8.9", "8.10", "8.16"]);
+    }
+
+    #[test]
+    fn verdicts() {
+        assert_eq!(verdict(9.564250264e-06, "9.5643e-06", &format_like(9.564250264e-06, "9.5643e-06")), Verdict::Match);
+        assert_eq!(verdict(3.7427, "3.7428", "3.7427"), Verdict::Near);
+        assert_eq!(verdict(3.7427, "3.7467", "3.7427"), Verdict::Mismatch);
+    }
 }

@@ -41,9 +41,12 @@ impl Ratio {
     pub fn int(n: i32) -> Ratio {
         Ratio { num: n, den: 1 }
     }
+    // Not `std::ops::Add`/`Mul`: these return None on overflow, which the operators cannot.
+    #[allow(clippy::should_implement_trait)]
     pub fn add(self, o: Ratio) -> Option<Ratio> {
         Ratio::new(self.num as i64 * o.den as i64 + o.num as i64 * self.den as i64, self.den as i64 * o.den as i64)
     }
+    #[allow(clippy::should_implement_trait)]
     pub fn mul(self, o: Ratio) -> Option<Ratio> {
         Ratio::new(self.num as i64 * o.num as i64, self.den as i64 * o.den as i64)
     }
@@ -288,7 +291,7 @@ pub fn suggest_unit(sym: &str) -> Option<String> {
     for d in UNITS {
         for s in d.symbols {
             let dist = edit_distance(&lower, &s.to_lowercase());
-            if dist <= 2 && best.map_or(true, |(b, _)| dist < b) {
+            if dist <= 2 && best.is_none_or(|(b, _)| dist < b) {
                 best = Some((dist, s));
             }
         }

@@ -369,7 +369,7 @@ fn ctrl_c_leaves_a_resumable_result() {
     assert!(err.contains("--resume"), "the message says how to continue: {err}");
     assert!(!d.path().join("ranking.csv").exists(), "no ranking for an incomplete run");
     let rows = rows_on_disk(&d.path().join("points.csv"));
-    assert!((WAVE..WAVES_POINTS).contains(&rows) && rows % WAVE == 0, "{rows} rows: whole waves, not all of them");
+    assert!((WAVE..WAVES_POINTS).contains(&rows) && rows.is_multiple_of(WAVE), "{rows} rows: whole waves, not all of them");
     let o = rdaa(&["sweep", WAVES, "-q", "--resume", "--out", d.path().to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(read(d.path().join("points.csv")), read(whole.path().join("points.csv")));

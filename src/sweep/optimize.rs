@@ -280,7 +280,8 @@ impl<'a> Searcher<'a> {
                         // gets going again from the full step, so restart while a restart
                         // gains more than 0.01 % of the cost.
                         let (now, then) = (self.cost_of(best), self.cost_of(restarted_at));
-                        if !(then - now > 1e-4 * now.abs()) {
+                        // (A NaN gain is no gain: `partial_cmp` is then None.)
+                        if (then - now).partial_cmp(&(1e-4 * now.abs())) != Some(std::cmp::Ordering::Greater) {
                             break "poll step below tolerance";
                         }
                         restarted_at = best;
