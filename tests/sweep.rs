@@ -313,6 +313,7 @@ fn a_second_sweep_into_a_busy_folder_is_refused_and_nothing_is_lost() {
         vec!["optimize", WAVES, "-q", "--out", dir],
         vec!["run", "studies/hover_energy.rdaa", "-q", "--out", dir],
         vec!["merge", "--out", dir, dir],
+        vec!["plot", "hover", "--out", dir],
     ] {
         let o = rdaa(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
