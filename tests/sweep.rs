@@ -307,14 +307,7 @@ fn a_second_sweep_into_a_busy_folder_is_refused_and_nothing_is_lost() {
     let mut first = spawn_sweep(WAVES, d.path(), &[]);
     wait_for_first_wave(&d.path().join("points.csv"), &mut first);
     let holder = format!("is in use by rdaa sweep {WAVES} -q --out {dir} (pid {})", first.id());
-    for args in [
-        vec!["sweep", WAVES, "-q", "--out", dir],
-        vec!["sweep", WAVES, "-q", "--resume", "--out", dir],
-        vec!["optimize", WAVES, "-q", "--out", dir],
-        vec!["run", "studies/hover_energy.rdaa", "-q", "--out", dir],
-        vec!["merge", "--out", dir, dir],
-        vec!["plot", "hover", "--out", dir],
-    ] {
+    for args in [vec!["sweep", WAVES, "-q", "--out", dir], vec!["sweep", WAVES, "-q", "--resume", "--out", dir]] {
         let o = rdaa(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
         assert!(text(&o).contains(&holder) && text(&o).contains("use another --out"), "{args:?}: {}", text(&o));
@@ -348,6 +341,33 @@ fn a_model_parameter_can_be_swept() {
     assert!(o.status.success(), "{}", text(&o));
     let head = String::from_utf8(read(d.path().join("points.csv"))).unwrap();
     assert!(head.starts_with("point,mass,radius,rotor.kappa,E_short,cost"), "{}", head.lines().next().unwrap());
+}
+
+/// Every command that writes a folder takes its lock: with the lock held (here by the test
+/// itself, so the timing is certain), each is refused and writes nothing.
+#[test]
+fn every_writing_command_respects_the_folder_lock() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().to_str().unwrap();
+    let lock = rdaa::output::lock_folder(d.path(), "rdaa sweep held.rdaa --out d").unwrap();
+    let holder = format!("is in use by rdaa sweep held.rdaa --out d (pid {})", std::process::id());
+    for args in [
+        vec!["sweep", WAVES, "-q", "--out", dir],
+        vec!["optimize", WAVES, "-q", "--out", dir],
+        vec!["run", "studies/hover_energy.rdaa", "-q", "--out", dir],
+        vec!["merge", "--out", dir, dir],
+        vec!["plot", "hover", "--out", dir],
+    ] {
+        let o = rdaa(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(&holder) && text(&o).contains("use another --out"), "{args:?}: {}", text(&o));
+        let names: Vec<String> =
+            std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        assert_eq!(names, [".rdaa.lock"], "{args:?} wrote into the locked folder");
+    }
+    drop(lock);
+    let o = rdaa(&["run", "studies/hover_energy.rdaa", "-q", "--out", dir]);
+    assert!(o.status.success(), "free again: {}", text(&o));
 }
 
 /// Ctrl-C (SIGINT) after the first wave is on disk stops at a wave's end with exit status
