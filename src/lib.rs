@@ -11,6 +11,7 @@ pub mod atmosphere;
 pub mod check;
 pub mod cli;
 pub mod diag;
+pub mod error;
 pub mod exec;
 pub mod figures;
 pub mod finite;
