@@ -266,7 +266,7 @@ fn header<'w>(cx: &mut Context<'w>, sw: &'w ast::Sweep) -> (Option<Header<'w>>, 
         return (None, step);
     };
     let mut diags = Vec::new();
-    let geo = geometry::resolve(world, &geo_id, &[], &mut diags);
+    let geo = geometry::resolve(world, geo_id, &[], &mut diags);
     cx.absorb(diags, Vec::new());
     let Some(geo) = geo else { return (None, step) };
     let mut missions = Vec::new();
