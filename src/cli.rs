@@ -483,28 +483,41 @@ fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> u8 {
     EXIT_OK
 }
 
+/// Lists the search path and every module on it. All modules load into one world (each
+/// file once, however long a chain of `use`s) and are checked as `rdaa check` would; a
+/// module with errors is marked, its diagnostics go to stderr and the exit code is 1.
 fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
     let search = SearchPath::new(&g.models, None);
+    let problems = search.problems();
+    if !problems.is_empty() {
+        print_diags(&World::default(), &problems);
+        return EXIT_IO;
+    }
     let mut out = String::from("search path:\n");
     for r in &search.roots {
         out.push_str(&format!("  {}\n", r.describe()));
     }
     out.push('\n');
-    let mut code = EXIT_OK;
-    for id in search.all_ids() {
-        if prefix.is_some_and(|p| !id.starts_with(p)) {
-            continue;
-        }
-        let (world, diags) = loader::load_module(&id, &search);
-        let loc = search.locate(&id);
+    let ids: Vec<String> = search.all_ids().into_iter().filter(|id| prefix.is_none_or(|p| id.starts_with(p))).collect();
+    let (world, mut diags) = loader::load_modules(&ids, &search);
+    diags.extend(study::check(&world, None).1);
+    let failed_files: std::collections::HashSet<diag::FileId> =
+        diags.iter().filter(|d| d.severity == diag::Severity::Error).filter_map(|d| d.span.map(|s| s.file)).collect();
+    let mut failed = 0;
+    for id in &ids {
+        let loc = search.locate(id);
         let place = loc.first().map(|l| l.display.clone()).unwrap_or_default();
-        let Some(m) = world.models.get(&id) else {
-            out.push_str(&format!("{id}  ({place})\n  error: {}\n\n", diags.first().map(|d| d.message.as_str()).unwrap_or("cannot load")));
-            code = EXIT_STUDY;
+        let Some(m) = world.models.get(id) else {
+            out.push_str(&format!("{id}  ({place})\n  error: cannot be loaded (the errors are listed on stderr)\n\n"));
+            failed += 1;
             continue;
         };
         let title = m.item.title.as_ref().map(|t| t.value.as_str()).unwrap_or("");
         out.push_str(&format!("{id}  {title}\n  from {place}\n"));
+        if failed_files.contains(&m.file) {
+            out.push_str("  error: this module has errors (listed on stderr)\n");
+            failed += 1;
+        }
         for mem in &m.item.members {
             match mem {
                 crate::syntax::ast::ModelMember::Input { name, unit, default } => {
@@ -519,8 +532,16 @@ fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
         }
         out.push('\n');
     }
+    if failed > 0 {
+        out.push_str(&format!("{failed} of {} modules have errors\n", ids.len()));
+    }
     out!("{out}");
-    code
+    print_diags(&world, &diags);
+    if failed > 0 || diags.iter().any(|d| d.severity == diag::Severity::Error) {
+        EXIT_STUDY
+    } else {
+        EXIT_OK
+    }
 }
 
 fn cmd_units() -> u8 {

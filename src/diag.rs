@@ -4,6 +4,7 @@
 //! only when a diagnostic is rendered, counting characters (not bytes) so that `ρ`, `µm`
 //! or `°` underline correctly.
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -32,6 +33,21 @@ impl Span {
     }
 }
 
+/// Longest piece of user text (a name, a path, a word) echoed in a message or hint.
+pub const MAX_ECHO_CHARS: usize = 40;
+
+/// User text as it may appear in a message: a name of 5 MB must not make a 5 MB message.
+/// Longer text keeps its first characters and ends with `...`.
+pub fn shorten(s: &str) -> Cow<'_, str> {
+    match s.char_indices().nth(MAX_ECHO_CHARS) {
+        None => Cow::Borrowed(s),
+        Some(_) => {
+            let cut = s.char_indices().nth(MAX_ECHO_CHARS - 3).map(|(i, _)| i).unwrap_or(s.len());
+            Cow::Owned(format!("{}...", &s[..cut]))
+        }
+    }
+}
+
 /// One loaded source text.
 #[derive(Debug)]
 pub struct SourceFile {
@@ -39,6 +55,24 @@ pub struct SourceFile {
     pub name: String,
     pub path: Option<PathBuf>,
     pub text: String,
+    /// Byte offset of the start of each line, built once: locating a diagnostic is then a
+    /// binary search, not a count of the newlines before it (50,000 errors in one file).
+    line_starts: Vec<u32>,
+}
+
+impl SourceFile {
+    fn new(name: String, path: Option<PathBuf>, text: String) -> SourceFile {
+        let line_starts = std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i as u32 + 1)).collect();
+        SourceFile { name, path, text, line_starts }
+    }
+
+    /// 0-based line index and the byte range of that line (without its `\n`) holding `offset`.
+    fn line_of(&self, offset: usize) -> (usize, usize, usize) {
+        let line = self.line_starts.partition_point(|&s| s as usize <= offset).saturating_sub(1);
+        let start = self.line_starts[line] as usize;
+        let end = self.line_starts.get(line + 1).map(|&n| n as usize - 1).unwrap_or(self.text.len());
+        (line, start, end)
+    }
 }
 
 /// Every source text the run has read, so diagnostics can point into any of them.
@@ -49,7 +83,7 @@ pub struct Sources {
 
 impl Sources {
     pub fn add(&mut self, name: String, path: Option<PathBuf>, text: String) -> FileId {
-        self.files.push(SourceFile { name, path, text });
+        self.files.push(SourceFile::new(name, path, text));
         FileId(self.files.len() as u32 - 1)
     }
     pub fn all(&self) -> &[SourceFile] {
@@ -67,13 +101,11 @@ impl Sources {
     }
     /// 1-based line and character column of a byte offset.
     pub fn line_col(&self, file: FileId, offset: u32) -> (usize, usize) {
-        let text = &self.get(file).text;
-        let offset = floor_char_boundary(text, offset as usize);
-        let before = &text[..offset];
-        let line = before.matches('\n').count() + 1;
-        let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-        let col = text[line_start..offset].chars().count() + 1;
-        (line, col)
+        let f = self.get(file);
+        let offset = floor_char_boundary(&f.text, offset as usize);
+        let (line, line_start, _) = f.line_of(offset);
+        let col = f.text[line_start..offset].chars().count() + 1;
+        (line + 1, col)
     }
 }
 
@@ -168,8 +200,7 @@ fn snippet(sources: &Sources, span: Span, label: Option<&str>, mark: char, out: 
     let _ = writeln!(out, "  --> {}:{}:{}", file.name, line, col);
     let text = &file.text;
     let start = floor_char_boundary(text, span.start as usize);
-    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
-    let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
+    let (_, line_start, line_end) = file.line_of(start);
     let raw = text[line_start..line_end].strip_suffix('\r').unwrap_or(&text[line_start..line_end]);
     let line_text: Vec<char> = raw
         .chars()

@@ -2,10 +2,10 @@
 //! by id on a search path (`--models` folders, `RDAA_MODELS`, the project's `models/`, and
 //! the modules embedded in the binary).
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
-use crate::diag::{Diagnostic, FileId, Sources, Span};
+use crate::diag::{shorten, Diagnostic, FileId, Sources, Span};
 use crate::syntax::{self, ast};
 
 /// Environment variable with extra model folders, separated like `PATH`.
@@ -35,6 +35,9 @@ impl Root {
 #[derive(Clone, Debug, Default)]
 pub struct SearchPath {
     pub roots: Vec<Root>,
+    /// `--models` arguments that are not folders, with what is wrong: loading refuses to
+    /// start, since a mistyped folder would otherwise be skipped without a word.
+    pub bad_dirs: Vec<(PathBuf, String)>,
 }
 
 impl SearchPath {
@@ -42,8 +45,13 @@ impl SearchPath {
     /// folder named `models` beside or above `anchor`), then the embedded modules.
     pub fn new(cli_dirs: &[PathBuf], anchor: Option<&Path>) -> SearchPath {
         let mut roots = Vec::new();
+        let mut bad_dirs = Vec::new();
         for d in cli_dirs {
-            roots.push(Root::Dir { path: d.clone(), origin: "--models" });
+            match std::fs::metadata(d) {
+                Ok(m) if m.is_dir() => roots.push(Root::Dir { path: d.clone(), origin: "--models" }),
+                Ok(_) => bad_dirs.push((d.clone(), "it is a file, not a folder".to_string())),
+                Err(e) => bad_dirs.push((d.clone(), io_reason(&e).replace("file", "folder"))),
+            }
         }
         if let Some(v) = std::env::var_os(MODELS_ENV) {
             for d in std::env::split_paths(&v) {
@@ -67,7 +75,18 @@ impl SearchPath {
             Root::Embedded => true,
         });
         roots.push(Root::Embedded);
-        SearchPath { roots }
+        SearchPath { roots, bad_dirs }
+    }
+
+    /// One diagnostic per `--models` argument that is not a folder (E0209).
+    pub fn problems(&self) -> Vec<Diagnostic> {
+        self.bad_dirs
+            .iter()
+            .map(|(p, why)| {
+                Diagnostic::error("E0209", format!("--models `{}`: {why}", shorten(&p.display().to_string())))
+                    .hint("--models names a folder that holds model modules (`<area>/<name>.rdaa`); check the path")
+            })
+            .collect()
     }
 }
 
@@ -114,7 +133,8 @@ fn rel_to_id(rel: &str) -> Option<String> {
     let stem = rel.strip_suffix(".rdaa")?;
     let parts: Vec<&str> = stem.split('/').collect();
     if parts.iter().all(|p| !p.is_empty() && p.chars().all(|c| c.is_alphanumeric() || c == '_')) {
-        Some(parts.join("."))
+        // As the parser does with names: an id from an NFD file name equals its NFC spelling.
+        Some(crate::syntax::nfc(&parts.join(".")).into_owned())
     } else {
         None
     }
@@ -190,6 +210,9 @@ pub struct Sourced<T> {
 /// Everything a study can name, gathered from all files, duplicates already reported.
 #[derive(Debug, Default)]
 pub struct World {
+    /// Position of each item by name in its list: the checker looks names up once per
+    /// reference, so a linear search made 40,000 references quadratic.
+    index: Index,
     pub sources: Sources,
     pub models: BTreeMap<String, Sourced<ast::Model>>,
     pub geometries: Vec<Sourced<ast::Geometry>>,
@@ -202,31 +225,46 @@ pub struct World {
     pub root_file: Option<FileId>,
 }
 
+#[derive(Debug, Default)]
+struct Index {
+    geometries: HashMap<String, usize>,
+    missions: HashMap<String, usize>,
+    atmospheres: HashMap<String, usize>,
+    pipelines: HashMap<String, usize>,
+    studies: HashMap<String, usize>,
+    sweeps: HashMap<String, usize>,
+}
+
 impl World {
     pub fn geometry(&self, name: &str) -> Option<&Sourced<ast::Geometry>> {
-        self.geometries.iter().find(|g| g.item.name.name == name)
+        self.index.geometries.get(name).map(|&i| &self.geometries[i])
     }
     pub fn mission(&self, name: &str) -> Option<&Sourced<ast::Mission>> {
-        self.missions.iter().find(|g| g.item.name.name == name)
+        self.index.missions.get(name).map(|&i| &self.missions[i])
     }
     pub fn pipeline(&self, name: &str) -> Option<&Sourced<ast::Pipeline>> {
-        self.pipelines.iter().find(|g| g.item.name.name == name)
+        self.index.pipelines.get(name).map(|&i| &self.pipelines[i])
     }
     pub fn atmosphere(&self, name: &str) -> Option<&Sourced<ast::Atmosphere>> {
-        self.atmospheres.iter().find(|g| g.item.name.name == name)
+        self.index.atmospheres.get(name).map(|&i| &self.atmospheres[i])
     }
 }
 
 /// Loads `path` and everything it imports and uses. Returns the world even when there were
 /// errors, so that later phases can still report theirs ("all errors of a file at once").
+/// A `--models` argument that is not a folder stops loading before it starts: the world
+/// then has no `root_file`, as when the file cannot be read.
 pub fn load(path: &Path, search: &SearchPath) -> (World, Vec<Diagnostic>) {
-    let mut l =
-        Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new(), used: Default::default() };
+    let mut l = Loader::new(search);
+    if !l.errors.is_empty() {
+        return (l.world, l.errors);
+    }
     match read_source(path) {
         Ok(text) => {
             let fid = l.world.sources.add(path.display().to_string(), Some(canonical(path)), text);
             l.world.root_file = Some(fid);
-            l.load_file(fid);
+            l.load_file(fid, None);
+            l.run();
         }
         Err(msg) => l.errors.push(
             Diagnostic::error("E0201", format!("cannot read `{}`: {msg}", path.display()))
@@ -239,19 +277,33 @@ pub fn load(path: &Path, search: &SearchPath) -> (World, Vec<Diagnostic>) {
 /// Loads source text that is not in a file (tests, fuzzing). Imports resolve against the
 /// current folder.
 pub fn load_text(name: &str, text: &str, search: &SearchPath) -> (World, Vec<Diagnostic>) {
-    let mut l =
-        Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new(), used: Default::default() };
+    let mut l = Loader::new(search);
+    if !l.errors.is_empty() {
+        return (l.world, l.errors);
+    }
     let fid = l.world.sources.add(name.to_string(), None, text.to_string());
     l.world.root_file = Some(fid);
-    l.load_file(fid);
+    l.load_file(fid, None);
+    l.run();
     (l.world, l.errors)
 }
 
-/// Loads one model module by id (for `rdaa models` and standalone checks).
+/// Loads one model module by id (standalone checks, the figures).
 pub fn load_module(id: &str, search: &SearchPath) -> (World, Vec<Diagnostic>) {
-    let mut l =
-        Loader { world: World::default(), errors: Vec::new(), search, stack: Vec::new(), done: Vec::new(), used: Default::default() };
-    l.use_module(&ast::Ident { name: id.into(), span: Span::new(FileId(u32::MAX), 0, 0) }, None);
+    load_modules(&[id.to_string()], search)
+}
+
+/// Loads model modules by id into one world, each file once however many modules `use`
+/// it (for `rdaa models`: loading each id on its own made a chain of `use`s quadratic).
+pub fn load_modules(ids: &[String], search: &SearchPath) -> (World, Vec<Diagnostic>) {
+    let mut l = Loader::new(search);
+    if !l.errors.is_empty() {
+        return (l.world, l.errors);
+    }
+    for id in ids {
+        l.use_module(&ast::Ident { name: id.clone(), span: Span::new(FileId(u32::MAX), 0, 0) }, None);
+        l.run();
+    }
     (l.world, l.errors)
 }
 
@@ -299,37 +351,102 @@ struct Loader<'a> {
     world: World,
     errors: Vec<Diagnostic>,
     search: &'a SearchPath,
-    /// Files being loaded (for import cycles).
-    stack: Vec<PathBuf>,
+    /// Files whose items are being added, innermost last. Loading is this explicit stack,
+    /// not recursion: a chain of 5,000 imports must not overflow the main thread's stack.
+    frames: Vec<Frame>,
+    /// How many open frames hold each path (for import cycles).
+    open: HashMap<PathBuf, usize>,
     /// Files already loaded (a file imported twice is read once).
-    done: Vec<PathBuf>,
+    done: HashSet<PathBuf>,
     /// Module ids already looked up: a module is loaded once, even when modules `use` each
     /// other (or themselves) before their `model` item is reached.
-    used: std::collections::HashSet<String>,
+    used: HashSet<String>,
 }
 
-impl Loader<'_> {
-    fn load_file(&mut self, fid: FileId) {
-        let text = self.world.sources.get(fid).text.clone();
-        // Recorded before parsing, so a broken file reached twice is reported once.
-        if let Some(p) = self.world.sources.get(fid).path.clone() {
-            self.done.push(p);
+/// A parsed file whose items are still being added.
+struct Frame {
+    items: std::vec::IntoIter<ast::Item>,
+    fid: FileId,
+    path: Option<PathBuf>,
+    /// For a module file: the model it must define, checked once all its items are in.
+    module: Option<ModuleCheck>,
+}
+
+struct ModuleCheck {
+    id: ast::Ident,
+    from: Option<FileId>,
+    display: String,
+}
+
+impl<'a> Loader<'a> {
+    fn new(search: &'a SearchPath) -> Loader<'a> {
+        Loader {
+            world: World::default(),
+            errors: search.problems(),
+            search,
+            frames: Vec::new(),
+            open: HashMap::new(),
+            done: HashSet::new(),
+            used: HashSet::new(),
         }
-        let file = match syntax::parse_file(fid, &text) {
-            Ok(f) => f,
+    }
+
+    /// Adds the items of the open files, depth first: an imported file's items come in at
+    /// the place of its `import`, as they would with recursion.
+    fn run(&mut self) {
+        while let Some(top) = self.frames.last_mut() {
+            match top.items.next() {
+                Some(item) => {
+                    let fid = top.fid;
+                    self.add_item(item, fid);
+                }
+                None => {
+                    let f = self.frames.pop().expect("the loop saw a frame");
+                    if let Some(p) = &f.path {
+                        if let Some(n) = self.open.get_mut(p) {
+                            *n -= 1;
+                            if *n == 0 {
+                                self.open.remove(p);
+                            }
+                        }
+                    }
+                    if let Some(m) = f.module {
+                        self.check_module_defined(&m);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Parses a file and opens it; `run` then adds its items.
+    fn load_file(&mut self, fid: FileId, module: Option<ModuleCheck>) {
+        let path = self.world.sources.get(fid).path.clone();
+        // Recorded before parsing, so a broken file reached twice is reported once.
+        if let Some(p) = &path {
+            self.done.insert(p.clone());
+        }
+        match syntax::parse_file(fid, &self.world.sources.get(fid).text) {
+            Ok(f) => {
+                if let Some(p) = &path {
+                    *self.open.entry(p.clone()).or_insert(0) += 1;
+                }
+                self.frames.push(Frame { items: f.items.into_iter(), fid, path, module });
+            }
             Err(ds) => {
                 self.errors.extend(ds);
-                return;
+                if let Some(m) = module {
+                    self.check_module_defined(&m);
+                }
             }
-        };
-        if let Some(p) = self.world.sources.get(fid).path.clone() {
-            self.stack.push(p);
         }
-        for item in file.items {
-            self.add_item(item, fid);
-        }
-        if self.world.sources.get(fid).path.is_some() {
-            self.stack.pop();
+    }
+
+    fn check_module_defined(&mut self, m: &ModuleCheck) {
+        if !self.world.models.contains_key(&m.id.name) {
+            let id = shorten(&m.id.name);
+            let d = Diagnostic::error("E0208", format!("module file {} does not define model `{id}`", m.display))
+                .hint(format!("the file for id `{id}` must contain `model {id} {{ ... }}`"));
+            self.errors.push(if m.from.is_some() { d.at(m.id.span) } else { d });
         }
     }
 
@@ -342,7 +459,7 @@ impl Loader<'_> {
                 if let Some(prev) = self.world.models.get(&key) {
                     if prev.file != fid || prev.item.span != m.span {
                         self.errors.push(
-                            Diagnostic::error("E0202", format!("model `{key}` is defined twice"))
+                            Diagnostic::error("E0202", format!("model `{}` is defined twice", shorten(&key)))
                                 .at(m.id.span)
                                 .label("second definition")
                                 .note(prev.item.id.span, "first definition"),
@@ -352,12 +469,30 @@ impl Loader<'_> {
                 }
                 self.world.models.insert(key, Sourced { item: m, file: fid });
             }
-            ast::Item::Geometry(g) => push_unique(&mut self.world.geometries, g, |x| &x.name, "geometry", fid, &mut self.errors),
-            ast::Item::Mission(m) => push_unique(&mut self.world.missions, m, |x| &x.name, "mission", fid, &mut self.errors),
-            ast::Item::Atmosphere(x) => push_unique(&mut self.world.atmospheres, x, |x| &x.name, "atmosphere", fid, &mut self.errors),
-            ast::Item::Pipeline(x) => push_unique(&mut self.world.pipelines, x, |x| &x.name, "pipeline", fid, &mut self.errors),
-            ast::Item::Sweep(x) => push_unique(&mut self.world.sweeps, x, |x| &x.name, "sweep", fid, &mut self.errors),
-            ast::Item::Study(x) => push_unique(&mut self.world.studies, x, |x| &x.name, "study", fid, &mut self.errors),
+            ast::Item::Geometry(g) => {
+                push_unique(&mut self.world.geometries, &mut self.world.index.geometries, g, |x| &x.name, "geometry", fid, &mut self.errors)
+            }
+            ast::Item::Mission(m) => {
+                push_unique(&mut self.world.missions, &mut self.world.index.missions, m, |x| &x.name, "mission", fid, &mut self.errors)
+            }
+            ast::Item::Atmosphere(x) => push_unique(
+                &mut self.world.atmospheres,
+                &mut self.world.index.atmospheres,
+                x,
+                |x| &x.name,
+                "atmosphere",
+                fid,
+                &mut self.errors,
+            ),
+            ast::Item::Pipeline(x) => {
+                push_unique(&mut self.world.pipelines, &mut self.world.index.pipelines, x, |x| &x.name, "pipeline", fid, &mut self.errors)
+            }
+            ast::Item::Sweep(x) => {
+                push_unique(&mut self.world.sweeps, &mut self.world.index.sweeps, x, |x| &x.name, "sweep", fid, &mut self.errors)
+            }
+            ast::Item::Study(x) => {
+                push_unique(&mut self.world.studies, &mut self.world.index.studies, x, |x| &x.name, "study", fid, &mut self.errors)
+            }
         }
     }
 
@@ -365,13 +500,12 @@ impl Loader<'_> {
         let base = self.world.sources.get(fid).path.clone().and_then(|p| p.parent().map(Path::to_path_buf)).unwrap_or_default();
         let path = base.join(&s.value);
         let canon = canonical(&path);
-        if self.stack.contains(&canon) {
-            let chain: Vec<String> = self.stack.iter().map(|p| shown_path(p)).collect();
+        if self.open.contains_key(&canon) {
             self.errors.push(
-                Diagnostic::error("E0204", format!("import cycle: `{}` imports itself through other files", s.value))
+                Diagnostic::error("E0204", format!("import cycle: `{}` imports itself through other files", shorten(&s.value)))
                     .at(s.span)
                     .label("closes the cycle")
-                    .hint(format!("import chain: {}", chain.join(" -> "))),
+                    .hint(format!("import chain: {}", self.open_chain())),
             );
             return;
         }
@@ -382,15 +516,25 @@ impl Loader<'_> {
             Ok(text) => {
                 let shown = shown_path(&path);
                 let nf = self.world.sources.add(shown, Some(canon), text);
-                self.load_file(nf);
+                self.load_file(nf, None);
             }
             Err(msg) => self.errors.push(
-                Diagnostic::error("E0205", format!("cannot import `{}`: {msg}", s.value))
+                Diagnostic::error("E0205", format!("cannot import `{}`: {msg}", shorten(&s.value)))
                     .at(s.span)
-                    .label(format!("looked for {}", shown_path(&path)))
+                    .label(format!("looked for {}", shorten(&shown_path(&path))))
                     .hint("import paths are relative to the file that imports them"),
             ),
         }
+    }
+
+    /// The files of the open frames, outermost first; long chains keep their two ends.
+    fn open_chain(&self) -> String {
+        let paths: Vec<String> = self.frames.iter().filter_map(|f| f.path.as_deref()).map(shown_path).collect();
+        if paths.len() <= 12 {
+            return paths.join(" -> ");
+        }
+        let (head, tail) = (&paths[..5], &paths[paths.len() - 5..]);
+        format!("{} -> ... ({} more) -> {}", head.join(" -> "), paths.len() - 10, tail.join(" -> "))
     }
 
     fn use_module(&mut self, id: &ast::Ident, from: Option<FileId>) {
@@ -401,12 +545,16 @@ impl Loader<'_> {
         let at = |d: Diagnostic| if from.is_some() { d.at(id.span) } else { d };
         if found.is_empty() {
             let roots: Vec<String> = self.search.roots.iter().map(|r| r.describe()).collect();
-            let mut d = at(Diagnostic::error("E0206", format!("model module `{}` not found", id.name)))
-                .label(format!("looked for {}", id_to_rel(&id.name)));
+            let mut d = at(Diagnostic::error("E0206", format!("model module `{}` not found", shorten(&id.name))))
+                .label(format!("looked for {}", shorten(&id_to_rel(&id.name))));
+            // An edit distance of at most 3 needs lengths within 3: checking that first keeps
+            // a 5 MB id from costing an edit distance against every module.
+            let n = id.name.chars().count();
             let near = self
                 .search
                 .all_ids()
                 .into_iter()
+                .filter(|c| c.chars().count().abs_diff(n) <= 3)
                 .filter(|c| crate::units::edit_distance(c, &id.name) <= 3)
                 .min_by_key(|c| crate::units::edit_distance(c, &id.name));
             d = d.hint(match near {
@@ -420,7 +568,7 @@ impl Loader<'_> {
         if user.len() > 1 {
             let places: Vec<&str> = user.iter().map(|f| f.display.as_str()).collect();
             self.errors.push(
-                at(Diagnostic::error("E0207", format!("model module `{}` is found in more than one folder", id.name)))
+                at(Diagnostic::error("E0207", format!("model module `{}` is found in more than one folder", shorten(&id.name))))
                     .label(places.join(" and "))
                     .hint("rename one of them or drop a --models folder; ids must be unique on the search path"),
             );
@@ -431,7 +579,10 @@ impl Loader<'_> {
             (Some(p), _) => match read_source(p) {
                 Ok(t) => t,
                 Err(msg) => {
-                    self.errors.push(at(Diagnostic::error("E0205", format!("cannot read module `{}` at {}: {msg}", id.name, loc.display))));
+                    self.errors.push(at(Diagnostic::error(
+                        "E0205",
+                        format!("cannot read module `{}` at {}: {msg}", shorten(&id.name), loc.display),
+                    )));
                     return;
                 }
             },
@@ -446,29 +597,26 @@ impl Loader<'_> {
             loc.path.as_ref().map(|p| canonical(p)),
             text,
         );
-        let before = self.world.models.len();
-        self.load_file(nf);
-        if !self.world.models.contains_key(&id.name) && self.world.models.len() >= before {
-            let d = Diagnostic::error("E0208", format!("module file {} does not define model `{}`", loc.display, id.name))
-                .hint(format!("the file for id `{}` must contain `model {} {{ ... }}`", id.name, id.name));
-            self.errors.push(at(d));
-        }
+        let check = ModuleCheck { id: id.clone(), from, display: loc.display.clone() };
+        self.load_file(nf, Some(check));
     }
 }
 
 /// Adds a named item, or reports a second definition of its name (both places shown).
 fn push_unique<T>(
     list: &mut Vec<Sourced<T>>,
+    index: &mut HashMap<String, usize>,
     item: T,
     name: fn(&T) -> &ast::Ident,
     what: &str,
     file: FileId,
     errors: &mut Vec<Diagnostic>,
 ) {
-    if let Some(prev) = list.iter().find(|p| name(&p.item).name == name(&item).name) {
+    if let Some(&i) = index.get(&name(&item).name) {
+        let prev = &list[i];
         let n = name(&item);
         errors.push(
-            Diagnostic::error("E0203", format!("{what} `{}` is defined twice", n.name))
+            Diagnostic::error("E0203", format!("{what} `{}` is defined twice", shorten(&n.name)))
                 .at(n.span)
                 .label("second definition")
                 .note(name(&prev.item).span, "first definition")
@@ -476,6 +624,7 @@ fn push_unique<T>(
         );
         return;
     }
+    index.insert(name(&item).name.clone(), list.len());
     list.push(Sourced { item, file });
 }
 

@@ -1,10 +1,10 @@
 //! Text to syntax tree: the pest parser, then one `lower_*` function per grammar rule.
 
-use pest::iterators::Pair;
+use pest::iterators::{Pair, Pairs};
 use pest::Parser as _;
 
 use super::ast::*;
-use crate::diag::{Diagnostic, FileId, Span};
+use crate::diag::{shorten, Diagnostic, FileId, Span};
 use crate::units::Ratio;
 
 #[derive(pest_derive::Parser)]
@@ -19,54 +19,123 @@ pub const MAX_EXPR_DEPTH: usize = 200;
 /// Largest source accepted, in bytes.
 pub const MAX_SOURCE_BYTES: usize = 8 << 20;
 
+/// pest's effort limit (E0005) grows with the input: a fixed budget rejected valid files
+/// for their size alone (a 5 MB comment, a mission of 29,000 legs). What stays bounded is
+/// the effort per token and per byte, which only backtracking can exceed. A file of 8 MiB
+/// of one-byte tokens gets about 1.8e9 calls.
+const BASE_CALLS: usize = 20_000_000;
+/// Calls allowed per token; a leg with a label and three expressions costs about 50.
+const CALLS_PER_TOKEN: usize = 200;
+/// Calls allowed per byte, for whitespace and comments (a comment costs about 3 per byte).
+const CALLS_PER_BYTE: usize = 8;
+
+fn call_budget(bytes: usize, tokens: usize) -> usize {
+    BASE_CALLS + CALLS_PER_TOKEN * tokens + CALLS_PER_BYTE * bytes
+}
+
+/// pest's call limit and error detail are process-wide settings read when a parse starts:
+/// parses on other threads (tests, tools) must not see each other's settings.
+static PEST_SETTINGS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Runs pest with the budget for `tokens`; a failure becomes one diagnostic.
+fn run_pest<'t>(file: FileId, rule: Rule, text: &'t str, tokens: usize) -> Result<Pairs<'t, Rule>, Diagnostic> {
+    let _settings = PEST_SETTINGS.lock().unwrap_or_else(|e| e.into_inner());
+    pest::set_call_limit(std::num::NonZeroUsize::new(call_budget(text.len(), tokens)));
+    let e = match RdaaParser::parse(rule, text) {
+        Ok(pairs) => return Ok(pairs),
+        Err(e) => e,
+    };
+    if let pest::error::ErrorVariant::CustomError { message } = &e.variant {
+        if message.contains("limit reached") {
+            let at = match e.location {
+                pest::error::InputLocation::Pos(p) => p,
+                pest::error::InputLocation::Span((s, _)) => s,
+            };
+            return Err(Diagnostic::error("E0005", "the parser gave up on this input (too complex)")
+                .at(Span::new(file, at, at))
+                .label("gave up here")
+                .hint(format!("the parser's effort is bounded by the size of the file ({} calls for this one), which only deeply backtracking input exceeds; simplify the nesting around here", call_budget(text.len(), tokens))));
+        }
+    }
+    // pest's error detail costs time on every parse, so it is collected only to explain a
+    // failure: it knows the furthest position reached and the literal tokens expected there.
+    pest::set_error_detail(true);
+    let detail = RdaaParser::parse(rule, text).err().and_then(|e| e.parse_attempts()).map(|a| Furthest {
+        pos: a.max_position,
+        rules: a.call_stacks().iter().filter_map(|c| c.deepest.get_rule().copied()).collect(),
+        tokens: a.expected_tokens().iter().map(|t| t.to_string()).collect(),
+    });
+    pest::set_error_detail(false);
+    Err(pest_error(file, text, e, detail.as_ref()))
+}
+
+/// What pest's error detail says about the furthest position it reached.
+struct Furthest {
+    pos: usize,
+    /// The rules that failed there.
+    rules: Vec<Rule>,
+    /// The literal tokens expected there (and `BUILTIN_RULE` for classes such as `LETTER`).
+    tokens: Vec<String>,
+}
+
 /// Parses one source text. Runs on a thread with a large stack so that pathological input
 /// (100,000 nested brackets or chained `^`) is rejected with a diagnostic, never a crash.
 pub fn parse_file(file: FileId, text: &str) -> Result<File, Vec<Diagnostic>> {
-    if let Some(d) = prescan(file, text) {
-        return Err(vec![d]);
-    }
+    let tokens = prescan(file, text).map_err(|d| vec![d])?;
     let owned = text.to_string();
-    let handle = std::thread::Builder::new().name("rdaa-parse".into()).stack_size(256 << 20).spawn(move || parse_inner(file, &owned));
+    let handle =
+        std::thread::Builder::new().name("rdaa-parse".into()).stack_size(256 << 20).spawn(move || parse_inner(file, &owned, tokens));
     match handle {
         Ok(h) => h.join().unwrap_or_else(|_| Err(vec![Diagnostic::error("E0001", "internal error: the parser stopped unexpectedly")])),
-        Err(_) => parse_inner(file, text),
+        Err(_) => parse_inner(file, text, tokens),
     }
 }
 
-/// Cheap checks before pest runs: size, NUL bytes (binary files), bracket depth.
-fn prescan(file: FileId, text: &str) -> Option<Diagnostic> {
+/// Cheap checks before pest runs: size, NUL bytes (binary files), bracket depth. Returns
+/// the number of tokens outside comments (roughly: words, numbers, strings, punctuation),
+/// which sets pest's effort budget.
+fn prescan(file: FileId, text: &str) -> Result<usize, Diagnostic> {
+    prescan_inner(file, text).map_or_else(Ok, Err)
+}
+
+fn prescan_inner(file: FileId, text: &str) -> std::result::Result<Diagnostic, usize> {
     if text.len() > MAX_SOURCE_BYTES {
-        return Some(
-            Diagnostic::error("E0002", format!("file is too large ({} bytes; the limit is {} bytes)", text.len(), MAX_SOURCE_BYTES))
-                .hint("rdaa files are small text files; is this the right file?"),
-        );
+        return Ok(Diagnostic::error(
+            "E0002",
+            format!("file is too large ({} bytes; the limit is {} bytes)", text.len(), MAX_SOURCE_BYTES),
+        )
+        .hint("rdaa files are small text files; is this the right file?"));
     }
     if let Some(pos) = text.find('\0') {
-        return Some(
-            Diagnostic::error("E0003", "this looks like a binary file, not rdaa source")
-                .at(Span::new(file, pos, pos + 1))
-                .label("NUL byte")
-                .hint("pass a .rdaa text file"),
-        );
+        return Ok(Diagnostic::error("E0003", "this looks like a binary file, not rdaa source")
+            .at(Span::new(file, pos, pos + 1))
+            .label("NUL byte")
+            .hint("pass a .rdaa text file"));
     }
     let mut depth = 0usize;
     let bytes = text.as_bytes();
     let mut i = 0;
+    let mut tokens = 0usize;
+    let mut in_word = false;
     while i < bytes.len() {
-        match bytes[i] {
+        let b = bytes[i];
+        let word_byte = b.is_ascii_alphanumeric() || b == b'_' || b == b'.' || b >= 0x80;
+        if !word_byte || b == b'"' {
+            in_word = false;
+        }
+        match b {
             b'"' => {
+                tokens += 1;
                 // Strings end on the same line; an open one is the user's real problem, and
                 // naming it beats pest's "expected a string".
                 let close = bytes[i + 1..].iter().position(|&c| c == b'"' || c == b'\n');
                 match close {
                     Some(k) if bytes[i + 1 + k] == b'"' => i += k + 1,
                     _ => {
-                        return Some(
-                            Diagnostic::error("E0103", "unterminated string")
-                                .at(Span::new(file, i, i + 1))
-                                .label("this string is not closed on its line")
-                                .hint("add the closing `\"`; strings cannot span lines"),
-                        )
+                        return Ok(Diagnostic::error("E0103", "unterminated string")
+                            .at(Span::new(file, i, i + 1))
+                            .label("this string is not closed on its line")
+                            .hint("add the closing `\"`; strings cannot span lines"))
                     }
                 }
             }
@@ -83,36 +152,42 @@ fn prescan(file: FileId, text: &str) -> Option<Diagnostic> {
             b'/' if bytes.get(i + 1) == Some(&b'*') => match text[i + 2..].find("*/") {
                 Some(k) => i += k + 3,
                 None => {
-                    return Some(
-                        Diagnostic::error("E0104", "unterminated block comment")
-                            .at(Span::new(file, i, i + 2))
-                            .label("this comment is never closed")
-                            .hint("close it with `*/`"),
-                    )
+                    return Ok(Diagnostic::error("E0104", "unterminated block comment")
+                        .at(Span::new(file, i, i + 2))
+                        .label("this comment is never closed")
+                        .hint("close it with `*/`"))
                 }
             },
             b'(' | b'[' | b'{' => {
+                tokens += 1;
                 depth += 1;
                 if depth > MAX_NESTING {
-                    return Some(
-                        Diagnostic::error("E0004", format!("brackets nested more than {MAX_NESTING} deep"))
-                            .at(Span::new(file, i, i + 1))
-                            .label("too deep here")
-                            .hint("split the expression with `let` definitions"),
-                    );
+                    return Ok(Diagnostic::error("E0004", format!("brackets nested more than {MAX_NESTING} deep"))
+                        .at(Span::new(file, i, i + 1))
+                        .label("too deep here")
+                        .hint("split the expression with `let` definitions"));
                 }
             }
-            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
-            _ => {}
+            b')' | b']' | b'}' => {
+                tokens += 1;
+                depth = depth.saturating_sub(1);
+            }
+            _ if b.is_ascii_whitespace() => {}
+            _ if word_byte => {
+                if !in_word {
+                    tokens += 1;
+                    in_word = true;
+                }
+            }
+            _ => tokens += 1,
         }
         i += 1;
     }
-    None
+    Err(tokens)
 }
 
-fn parse_inner(file: FileId, text: &str) -> Result<File, Vec<Diagnostic>> {
-    pest::set_call_limit(std::num::NonZeroUsize::new(20_000_000));
-    let mut pairs = RdaaParser::parse(Rule::file, text).map_err(|e| vec![pest_error(file, text, e)])?;
+fn parse_inner(file: FileId, text: &str, tokens: usize) -> Result<File, Vec<Diagnostic>> {
+    let mut pairs = run_pest(file, Rule::file, text, tokens).map_err(|d| vec![d])?;
     let mut lw = Lower { file, errors: Vec::new(), depth: 0 };
     let top = pairs.next().expect("the file rule always yields one pair");
     let mut items = Vec::new();
@@ -133,10 +208,8 @@ fn parse_inner(file: FileId, text: &str) -> Result<File, Vec<Diagnostic>> {
 
 /// Parses a single expression (tests, and `rdaa eval`-style tools).
 pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Vec<Diagnostic>> {
-    if let Some(d) = prescan(file, text) {
-        return Err(vec![d]);
-    }
-    let mut pairs = RdaaParser::parse(Rule::expr_only, text).map_err(|e| vec![pest_error(file, text, e)])?;
+    let tokens = prescan(file, text).map_err(|d| vec![d])?;
+    let mut pairs = run_pest(file, Rule::expr_only, text, tokens).map_err(|d| vec![d])?;
     let mut lw = Lower { file, errors: Vec::new(), depth: 0 };
     let p = pairs.next().unwrap().into_inner().next().unwrap();
     let e = lw.expr(p);
@@ -149,7 +222,7 @@ pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Vec<Diagnostic>> {
 
 /// Parses a unit expression alone (CSV headers).
 pub fn parse_unit(file: FileId, text: &str) -> Result<UnitExpr, Vec<Diagnostic>> {
-    let mut pairs = RdaaParser::parse(Rule::unit_only, text).map_err(|e| vec![pest_error(file, text, e)])?;
+    let mut pairs = run_pest(file, Rule::unit_only, text, text.len()).map_err(|d| vec![d])?;
     let mut lw = Lower { file, errors: Vec::new(), depth: 0 };
     let p = pairs.next().unwrap().into_inner().next().unwrap();
     let u = lw.unit_expr(p);
@@ -227,40 +300,128 @@ fn rule_name(r: &Rule) -> Option<&'static str> {
     })
 }
 
-fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diagnostic {
+/// A character that may continue a name (the grammar's `ident_raw`).
+fn is_name_char(c: char) -> bool {
+    c.is_alphabetic() || c.is_ascii_digit() || c == '_' || unicode_normalization::char::is_combining_mark(c)
+}
+
+/// The word at `pos` as the grammar reads words, or its first character.
+fn word_at(text: &str, pos: usize) -> &str {
+    let rest = &text[pos..];
+    let len: usize = rest.chars().take_while(|&c| is_name_char(c)).map(char::len_utf8).sum();
+    match (len, rest.chars().next()) {
+        (0, Some(c)) => &rest[..c.len_utf8()],
+        _ => &rest[..len],
+    }
+}
+
+fn describe_found(text: &str, pos: usize) -> String {
+    match text[pos..].chars().next() {
+        None => "end of file".to_string(),
+        Some(c) if c.is_whitespace() => "whitespace".to_string(),
+        Some(_) => format!("`{}`", shorten(word_at(text, pos))),
+    }
+}
+
+/// Whether pest's message would name what it found among what it expected ("expected
+/// `state`, found `state`"): a construct that starts here failed further on, and pest
+/// reports the start because no rule, only a literal such as `:`, failed there.
+fn contradicts(positives: &[Rule], word: &str) -> bool {
+    if word.is_empty() || !word.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_') {
+        return false;
+    }
+    let quoted = format!("`{word}`");
+    if positives.iter().any(|r| rule_name(r) == Some(quoted.as_str())) {
+        return true;
+    }
+    let takes_name = [Rule::ident, Rule::output_assign, Rule::param_def, Rule::binding, Rule::geometry_ref];
+    !is_keyword(word) && positives.iter().any(|r| takes_name.contains(r))
+}
+
+/// The syntax error at the furthest position pest reached, from its error detail.
+fn furthest_error(file: FileId, text: &str, at: &Furthest, start: usize, keywords: &[&str]) -> Option<Diagnostic> {
+    let pos = at.pos;
+    if pos <= start || pos > text.len() || !text.is_char_boundary(pos) {
+        return None;
+    }
+    // Layout, and what would continue the name before: a name could always be longer.
+    let not_syntax = ["//", "#", "/*", " ", "\t", "\r", "\n", "\u{FEFF}", "BUILTIN_RULE", "_"];
+    let mut names: Vec<String> = at
+        .rules
+        .iter()
+        .filter_map(|r| rule_name(r).map(str::to_string))
+        .chain(at.tokens.iter().filter(|t| !not_syntax.contains(&t.as_str()) && !t.contains("..")).map(|t| format!("`{t}`")))
+        .collect();
+    names.sort();
+    names.dedup();
+    if names.len() > 1 {
+        names.retain(|n| n != "a name");
+    }
+    if names.is_empty() {
+        return None;
+    }
+    let found = describe_found(text, pos);
+    let end = text[pos..].chars().next().map(|c| pos + c.len_utf8()).unwrap_or(pos);
+    let mut d = Diagnostic::error("E0100", format!("syntax error: expected {}, found {found}", one_of(&names)))
+        .at(Span::new(file, pos, end))
+        .label(format!("unexpected {found}"));
+    if let Some(c) = text[pos..].chars().next().filter(|&c| c.is_alphanumeric() && !is_name_char(c)) {
+        d = d.hint(format!("`{c}` cannot be part of a name: names are letters, the digits 0-9 and `_`"));
+    } else if let Some(h) = keyword_run_on(text, start, keywords) {
+        d = d.hint(h);
+    }
+    Some(d)
+}
+
+/// `inx: m` for `in x: m`: the word at `start` begins with a keyword expected there.
+fn keyword_run_on(text: &str, start: usize, keywords: &[&str]) -> Option<String> {
+    let word = word_at(text, start);
+    let kw = keywords.iter().find(|k| word.len() > k.len() && word.starts_with(*k))?;
+    Some(format!(
+        "`{}` is read as one name; a keyword needs a space after it: did you mean `{kw} {}`?",
+        shorten(word),
+        shorten(&word[kw.len()..])
+    ))
+}
+
+/// `a`, `a or b`, `a, b or c`.
+fn one_of<S: AsRef<str>>(names: &[S]) -> String {
+    match names {
+        [] => "valid rdaa syntax".to_string(),
+        [one] => one.as_ref().to_string(),
+        [rest @ .., last] => format!("{} or {}", rest.iter().map(|s| s.as_ref()).collect::<Vec<_>>().join(", "), last.as_ref()),
+    }
+}
+
+fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>, detail: Option<&Furthest>) -> Diagnostic {
     use pest::error::{ErrorVariant, InputLocation};
     let (start, end) = match e.location {
         InputLocation::Pos(p) => (p, p),
         InputLocation::Span((s, e)) => (s, e),
     };
-    // Point at the offending character (or the end of input).
-    let end = if end > start { end } else { text[start..].chars().next().map(|c| start + c.len_utf8()).unwrap_or(start) };
-    let found = match text[start..].chars().next() {
-        None => "end of file".to_string(),
-        Some(c) if c.is_whitespace() => "whitespace".to_string(),
-        Some(_) => {
-            let word: String = text[start..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
-            if word.is_empty() {
-                format!("`{}`", text[start..].chars().next().unwrap())
-            } else {
-                format!("`{word}`")
+    if let ErrorVariant::ParsingError { positives, .. } = &e.variant {
+        if contradicts(positives, word_at(text, start)) {
+            let keywords: Vec<&str> = positives
+                .iter()
+                .filter_map(rule_name)
+                .filter_map(|n| n.strip_prefix('`')?.strip_suffix('`'))
+                .filter(|k| is_keyword(k))
+                .collect();
+            if let Some(d) = detail.and_then(|a| furthest_error(file, text, a, start, &keywords)) {
+                return d;
             }
         }
-    };
+    }
+    // Point at the offending character (or the end of input).
+    let end = if end > start { end } else { text[start..].chars().next().map(|c| start + c.len_utf8()).unwrap_or(start) };
+    let found = describe_found(text, start);
     let (message, hint) = match &e.variant {
         ErrorVariant::ParsingError { positives, .. } => {
             let mut names: Vec<&str> = positives.iter().filter_map(rule_name).collect();
             names.sort();
             names.dedup();
-            let expected = match names.len() {
-                0 => "valid rdaa syntax".to_string(),
-                1 => names[0].to_string(),
-                _ => {
-                    let (last, rest) = names.split_last().unwrap();
-                    format!("{} or {}", rest.join(", "), last)
-                }
-            };
-            let word = found.trim_matches('`');
+            let expected = one_of(&names);
+            let word = word_at(text, start);
             let item_kw = ["model", "geometry", "mission", "atmosphere", "pipeline", "study", "sweep", "use", "import"];
             let hint = if item_kw.contains(&word) && e.line_col != pest::error::LineColLocation::Pos((1, 1)) {
                 Some(format!("a new `{word}` starts here: is a closing `}}` or `)` missing before it?"))
@@ -269,7 +430,11 @@ fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diagnost
             } else if found == "end of file" {
                 Some("the file ends too early: is a closing `}` or `)` missing?".to_string())
             } else {
-                None
+                text[start..]
+                    .chars()
+                    .next()
+                    .filter(|&c| c.is_alphanumeric() && !is_name_char(c))
+                    .map(|c| format!("`{c}` cannot be part of a name: names are letters, the digits 0-9 and `_`"))
             };
             (format!("syntax error: expected {expected}, found {found}"), hint)
         }
@@ -278,9 +443,6 @@ fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diagnost
     let mut d = Diagnostic::error("E0100", message).at(Span::new(file, start, end)).label(format!("unexpected {found}"));
     if let Some(h) = hint {
         d = d.hint(h);
-    }
-    if e.to_string().contains("call limit") || e.to_string().contains("stack limit") {
-        d = Diagnostic::error("E0005", "the parser gave up on this input (too complex)").at(Span::new(file, start, end));
     }
     d
 }
@@ -303,8 +465,9 @@ impl Lower {
         let s = p.as_span();
         Span::new(self.file, s.start(), s.end())
     }
+    /// Names are kept in NFC; the span still points at the text as written.
     fn ident(&self, p: P) -> Ident {
-        Ident { name: p.as_str().to_string(), span: self.span(&p) }
+        Ident { name: super::nfc(p.as_str()).into_owned(), span: self.span(&p) }
     }
     fn string(&self, p: P) -> Str {
         let span = self.span(&p);
@@ -892,14 +1055,6 @@ impl Lower {
         let e = Expr { kind: ExprKind::Binary(op, Box::new(a), Box::new(b)), span };
         self.depth_check(&e, d);
         operands.push((e, d));
-    }
-}
-
-fn shorten(s: &str) -> String {
-    if s.chars().count() > 40 {
-        format!("{}...", s.chars().take(37).collect::<String>())
-    } else {
-        s.to_string()
     }
 }
 
