@@ -33,16 +33,24 @@ impl Span {
     }
 }
 
-/// Longest piece of user text (a name, a path, a word) echoed in a message or hint.
+/// Longest piece of user text (a name, a word) echoed in a message or hint.
 pub const MAX_ECHO_CHARS: usize = 40;
+/// Longest path echoed: paths are longer than names, and the user needs all of a real one.
+pub const MAX_ECHO_PATH_CHARS: usize = 200;
 
 /// User text as it may appear in a message: a name of 5 MB must not make a 5 MB message.
 /// Longer text keeps its first characters and ends with `...`.
 pub fn shorten(s: &str) -> Cow<'_, str> {
-    match s.char_indices().nth(MAX_ECHO_CHARS) {
+    shorten_to(s, MAX_ECHO_CHARS)
+}
+
+/// [`shorten`] with another limit (at least 4 characters).
+pub fn shorten_to(s: &str, max_chars: usize) -> Cow<'_, str> {
+    let max_chars = max_chars.max(4);
+    match s.char_indices().nth(max_chars) {
         None => Cow::Borrowed(s),
         Some(_) => {
-            let cut = s.char_indices().nth(MAX_ECHO_CHARS - 3).map(|(i, _)| i).unwrap_or(s.len());
+            let cut = s.char_indices().nth(max_chars - 3).map(|(i, _)| i).unwrap_or(s.len());
             Cow::Owned(format!("{}...", &s[..cut]))
         }
     }

@@ -5,7 +5,7 @@
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
-use crate::diag::{shorten, Diagnostic, FileId, Sources, Span};
+use crate::diag::{shorten, shorten_to, Diagnostic, FileId, Sources, Span, MAX_ECHO_PATH_CHARS};
 use crate::syntax::{self, ast};
 
 /// Environment variable with extra model folders, separated like `PATH`.
@@ -83,7 +83,7 @@ impl SearchPath {
         self.bad_dirs
             .iter()
             .map(|(p, why)| {
-                Diagnostic::error("E0209", format!("--models `{}`: {why}", shorten(&p.display().to_string())))
+                Diagnostic::error("E0209", format!("--models `{}`: {why}", shorten_to(&p.display().to_string(), MAX_ECHO_PATH_CHARS)))
                     .hint("--models names a folder that holds model modules (`<area>/<name>.rdaa`); check the path")
             })
             .collect()
@@ -502,10 +502,13 @@ impl<'a> Loader<'a> {
         let canon = canonical(&path);
         if self.open.contains_key(&canon) {
             self.errors.push(
-                Diagnostic::error("E0204", format!("import cycle: `{}` imports itself through other files", shorten(&s.value)))
-                    .at(s.span)
-                    .label("closes the cycle")
-                    .hint(format!("import chain: {}", self.open_chain())),
+                Diagnostic::error(
+                    "E0204",
+                    format!("import cycle: `{}` imports itself through other files", shorten_to(&s.value, MAX_ECHO_PATH_CHARS)),
+                )
+                .at(s.span)
+                .label("closes the cycle")
+                .hint(format!("import chain: {}", self.open_chain())),
             );
             return;
         }
@@ -519,9 +522,9 @@ impl<'a> Loader<'a> {
                 self.load_file(nf, None);
             }
             Err(msg) => self.errors.push(
-                Diagnostic::error("E0205", format!("cannot import `{}`: {msg}", shorten(&s.value)))
+                Diagnostic::error("E0205", format!("cannot import `{}`: {msg}", shorten_to(&s.value, MAX_ECHO_PATH_CHARS)))
                     .at(s.span)
-                    .label(format!("looked for {}", shorten(&shown_path(&path))))
+                    .label(format!("looked for {}", shorten_to(&shown_path(&path), MAX_ECHO_PATH_CHARS)))
                     .hint("import paths are relative to the file that imports them"),
             ),
         }
@@ -546,7 +549,7 @@ impl<'a> Loader<'a> {
         if found.is_empty() {
             let roots: Vec<String> = self.search.roots.iter().map(|r| r.describe()).collect();
             let mut d = at(Diagnostic::error("E0206", format!("model module `{}` not found", shorten(&id.name))))
-                .label(format!("looked for {}", shorten(&id_to_rel(&id.name))));
+                .label(format!("looked for {}", shorten_to(&id_to_rel(&id.name), MAX_ECHO_PATH_CHARS)));
             // An edit distance of at most 3 needs lengths within 3: checking that first keeps
             // a 5 MB id from costing an edit distance against every module.
             let n = id.name.chars().count();

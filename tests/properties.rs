@@ -277,3 +277,23 @@ proptest! {
 fn same(a: f64, b: f64) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
 }
+
+/// Valid input under the 8 MiB limit is not refused for its size: pest's effort budget
+/// (E0005) grows with the tokens and bytes of the file, so a comment that nearly fills the
+/// limit, or a long flat list, parses like a short one.
+#[test]
+fn long_comments_and_long_flat_lists_are_not_too_complex() {
+    let head = "geometry g { mass = 1 kg }\n";
+    for comment in [format!("// {}\n", "c".repeat((8 << 20) - 64)), format!("/* {} */\n", "c\n".repeat((4 << 20) - 64))] {
+        let text = format!("{head}{comment}");
+        assert!(text.len() <= 8 << 20);
+        let d = check_text(&text);
+        assert!(d.is_empty(), "{} bytes of comment: {:?}", comment.len(), d.iter().map(|d| d.code).collect::<Vec<_>>());
+    }
+    // Parsed and loaded only: checking 60,000 parameters is the checker's business.
+    let params: String = (0..60_000).map(|i| format!("  p{i} = {i} m\n")).collect();
+    let search = rdaa::loader::SearchPath::new(&[], None);
+    let (world, d) = rdaa::loader::load_text("flat.rdaa", &format!("geometry flat {{\n  mass = 1 kg\n{params}}}\n"), &search);
+    assert!(d.is_empty(), "60,000 parameters: {:?}", d.iter().map(|d| d.code).take(5).collect::<Vec<_>>());
+    assert_eq!(world.geometries[0].item.params.len(), 60_001);
+}

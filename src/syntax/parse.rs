@@ -51,10 +51,15 @@ fn run_pest<'t>(file: FileId, rule: Rule, text: &'t str, tokens: usize) -> Resul
                 pest::error::InputLocation::Pos(p) => p,
                 pest::error::InputLocation::Span((s, _)) => s,
             };
+            let hint = format!(
+                "the parser's effort is bounded by the size of the file ({} calls for this one), \
+                 which only deeply backtracking input exceeds; simplify the nesting around here",
+                call_budget(text.len(), tokens)
+            );
             return Err(Diagnostic::error("E0005", "the parser gave up on this input (too complex)")
                 .at(Span::new(file, at, at))
                 .label("gave up here")
-                .hint(format!("the parser's effort is bounded by the size of the file ({} calls for this one), which only deeply backtracking input exceeds; simplify the nesting around here", call_budget(text.len(), tokens))));
+                .hint(hint));
         }
     }
     // pest's error detail costs time on every parse, so it is collected only to explain a
@@ -346,12 +351,13 @@ fn furthest_error(file: FileId, text: &str, at: &Furthest, start: usize, keyword
     }
     // Layout, and what would continue the name before: a name could always be longer.
     let not_syntax = ["//", "#", "/*", " ", "\t", "\r", "\n", "\u{FEFF}", "BUILTIN_RULE", "_"];
-    let mut names: Vec<String> = at
-        .rules
-        .iter()
-        .filter_map(|r| rule_name(r).map(str::to_string))
-        .chain(at.tokens.iter().filter(|t| !not_syntax.contains(&t.as_str()) && !t.contains("..")).map(|t| format!("`{t}`")))
-        .collect();
+    // A literal that failed is named by itself; pest names the rule around it as the
+    // failed rule too (`let` for the `=` of a `let`), so rules count only without literals.
+    let mut names: Vec<String> =
+        at.tokens.iter().filter(|t| !not_syntax.contains(&t.as_str()) && !t.contains("..")).map(|t| format!("`{t}`")).collect();
+    if names.is_empty() {
+        names = at.rules.iter().filter_map(|r| rule_name(r).map(str::to_string)).collect();
+    }
     names.sort();
     names.dedup();
     if names.len() > 1 {
