@@ -498,7 +498,7 @@ fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
         out.push_str(&format!("  {}\n", r.describe()));
     }
     out.push('\n');
-    let ids: Vec<String> = search.all_ids().into_iter().filter(|id| prefix.is_none_or(|p| id.starts_with(p))).collect();
+    let ids: Vec<String> = search.all_ids().into_iter().filter(|id| prefix.map_or(true, |p| id.starts_with(p))).collect();
     let (world, mut diags) = loader::load_modules(&ids, &search);
     diags.extend(study::check(&world, None).1);
     let failed_files: std::collections::HashSet<diag::FileId> =

@@ -488,7 +488,7 @@ impl<'a> Loader<'a> {
                 push_unique(&mut self.world.pipelines, &mut self.world.index.pipelines, x, |x| &x.name, "pipeline", fid, &mut self.errors)
             }
             ast::Item::Sweep(x) => {
-                push_unique(&mut self.world.sweeps, &mut self.world.index.sweeps, x, |x| &x.name, "sweep", fid, &mut self.errors)
+                push_unique(&mut self.world.sweeps, &mut self.world.index.sweeps, *x, |x| &x.name, "sweep", fid, &mut self.errors)
             }
             ast::Item::Study(x) => {
                 push_unique(&mut self.world.studies, &mut self.world.index.studies, x, |x| &x.name, "study", fid, &mut self.errors)

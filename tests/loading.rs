@@ -134,16 +134,17 @@ fn a_valid_study_followed_by_a_5_mb_comment_checks_clean() {
     assert_eq!(world.geometries.len(), 1);
 }
 
+/// 40,000 cruise legs: the fixed parser budget gave up at leg 29,325 of such a mission.
 #[test]
-fn a_mission_of_29000_labelled_legs_checks_clean() {
+fn a_mission_of_40000_legs_checks_clean() {
     let mut src = String::from("mission m \"long\" {\n  start (0 m, 0 m, 0 m)\n");
-    for i in 0..29_000 {
-        src.push_str(&format!("  climb \"leg number {i}\" to ({} m, 0 m, {} m) in 1.5 s\n", i + 1, i + 1));
+    for i in 0..40_000 {
+        src.push_str(&format!("  cruise to ({} m, 0 m, 0 m) in 1 s\n", i + 1));
     }
     src.push_str("}\n");
     let (world, diags) = check_text("legs.rdaa", &src);
     assert!(diags.is_empty(), "{}", rdaa::diag::render(&world.sources, &diags));
-    assert_eq!(world.missions[0].item.legs.len(), 29_000);
+    assert_eq!(world.missions[0].item.legs.len(), 40_000);
 }
 
 /// `café` typed in NFC (é as one code point) and in NFD (e + U+0301) is one name: the

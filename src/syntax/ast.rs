@@ -30,7 +30,8 @@ pub enum Item {
     Atmosphere(Atmosphere),
     Pipeline(Pipeline),
     Study(Study),
-    Sweep(Sweep),
+    /// Boxed: a sweep is several times larger than any other item.
+    Sweep(Box<Sweep>),
 }
 
 #[derive(Clone, Debug)]

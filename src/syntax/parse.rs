@@ -1,5 +1,7 @@
 //! Text to syntax tree: the pest parser, then one `lower_*` function per grammar rule.
 
+use std::ops::ControlFlow;
+
 use pest::iterators::{Pair, Pairs};
 use pest::Parser as _;
 
@@ -38,7 +40,7 @@ fn call_budget(bytes: usize, tokens: usize) -> usize {
 static PEST_SETTINGS: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 /// Runs pest with the budget for `tokens`; a failure becomes one diagnostic.
-fn run_pest<'t>(file: FileId, rule: Rule, text: &'t str, tokens: usize) -> Result<Pairs<'t, Rule>, Diagnostic> {
+fn run_pest<'t>(file: FileId, rule: Rule, text: &'t str, tokens: usize) -> Result<Pairs<'t, Rule>, Vec<Diagnostic>> {
     let _settings = PEST_SETTINGS.lock().unwrap_or_else(|e| e.into_inner());
     pest::set_call_limit(std::num::NonZeroUsize::new(call_budget(text.len(), tokens)));
     let e = match RdaaParser::parse(rule, text) {
@@ -56,10 +58,10 @@ fn run_pest<'t>(file: FileId, rule: Rule, text: &'t str, tokens: usize) -> Resul
                  which only deeply backtracking input exceeds; simplify the nesting around here",
                 call_budget(text.len(), tokens)
             );
-            return Err(Diagnostic::error("E0005", "the parser gave up on this input (too complex)")
+            return Err(vec![Diagnostic::error("E0005", "the parser gave up on this input (too complex)")
                 .at(Span::new(file, at, at))
                 .label("gave up here")
-                .hint(hint));
+                .hint(hint)]);
         }
     }
     // pest's error detail costs time on every parse, so it is collected only to explain a
@@ -71,7 +73,7 @@ fn run_pest<'t>(file: FileId, rule: Rule, text: &'t str, tokens: usize) -> Resul
         tokens: a.expected_tokens().iter().map(|t| t.to_string()).collect(),
     });
     pest::set_error_detail(false);
-    Err(pest_error(file, text, e, detail.as_ref()))
+    Err(vec![pest_error(file, text, e, detail.as_ref())])
 }
 
 /// What pest's error detail says about the furthest position it reached.
@@ -86,7 +88,7 @@ struct Furthest {
 /// Parses one source text. Runs on a thread with a large stack so that pathological input
 /// (100,000 nested brackets or chained `^`) is rejected with a diagnostic, never a crash.
 pub fn parse_file(file: FileId, text: &str) -> Result<File, Vec<Diagnostic>> {
-    let tokens = prescan(file, text).map_err(|d| vec![d])?;
+    let tokens = prescan(file, text)?;
     let owned = text.to_string();
     let handle =
         std::thread::Builder::new().name("rdaa-parse".into()).stack_size(256 << 20).spawn(move || parse_inner(file, &owned, tokens));
@@ -99,23 +101,28 @@ pub fn parse_file(file: FileId, text: &str) -> Result<File, Vec<Diagnostic>> {
 /// Cheap checks before pest runs: size, NUL bytes (binary files), bracket depth. Returns
 /// the number of tokens outside comments (roughly: words, numbers, strings, punctuation),
 /// which sets pest's effort budget.
-fn prescan(file: FileId, text: &str) -> Result<usize, Diagnostic> {
-    prescan_inner(file, text).map_or_else(Ok, Err)
+fn prescan(file: FileId, text: &str) -> Result<usize, Vec<Diagnostic>> {
+    match first_problem(file, text) {
+        ControlFlow::Continue(tokens) => Ok(tokens),
+        ControlFlow::Break(d) => Err(vec![d]),
+    }
 }
 
-fn prescan_inner(file: FileId, text: &str) -> std::result::Result<Diagnostic, usize> {
+/// The scan itself: it breaks off at the first problem, or goes on to count the tokens.
+fn first_problem(file: FileId, text: &str) -> ControlFlow<Diagnostic, usize> {
     if text.len() > MAX_SOURCE_BYTES {
-        return Ok(Diagnostic::error(
-            "E0002",
-            format!("file is too large ({} bytes; the limit is {} bytes)", text.len(), MAX_SOURCE_BYTES),
-        )
-        .hint("rdaa files are small text files; is this the right file?"));
+        return ControlFlow::Break(
+            Diagnostic::error("E0002", format!("file is too large ({} bytes; the limit is {} bytes)", text.len(), MAX_SOURCE_BYTES))
+                .hint("rdaa files are small text files; is this the right file?"),
+        );
     }
     if let Some(pos) = text.find('\0') {
-        return Ok(Diagnostic::error("E0003", "this looks like a binary file, not rdaa source")
-            .at(Span::new(file, pos, pos + 1))
-            .label("NUL byte")
-            .hint("pass a .rdaa text file"));
+        return ControlFlow::Break(
+            Diagnostic::error("E0003", "this looks like a binary file, not rdaa source")
+                .at(Span::new(file, pos, pos + 1))
+                .label("NUL byte")
+                .hint("pass a .rdaa text file"),
+        );
     }
     let mut depth = 0usize;
     let bytes = text.as_bytes();
@@ -137,10 +144,12 @@ fn prescan_inner(file: FileId, text: &str) -> std::result::Result<Diagnostic, us
                 match close {
                     Some(k) if bytes[i + 1 + k] == b'"' => i += k + 1,
                     _ => {
-                        return Ok(Diagnostic::error("E0103", "unterminated string")
-                            .at(Span::new(file, i, i + 1))
-                            .label("this string is not closed on its line")
-                            .hint("add the closing `\"`; strings cannot span lines"))
+                        return ControlFlow::Break(
+                            Diagnostic::error("E0103", "unterminated string")
+                                .at(Span::new(file, i, i + 1))
+                                .label("this string is not closed on its line")
+                                .hint("add the closing `\"`; strings cannot span lines"),
+                        )
                     }
                 }
             }
@@ -157,20 +166,24 @@ fn prescan_inner(file: FileId, text: &str) -> std::result::Result<Diagnostic, us
             b'/' if bytes.get(i + 1) == Some(&b'*') => match text[i + 2..].find("*/") {
                 Some(k) => i += k + 3,
                 None => {
-                    return Ok(Diagnostic::error("E0104", "unterminated block comment")
-                        .at(Span::new(file, i, i + 2))
-                        .label("this comment is never closed")
-                        .hint("close it with `*/`"))
+                    return ControlFlow::Break(
+                        Diagnostic::error("E0104", "unterminated block comment")
+                            .at(Span::new(file, i, i + 2))
+                            .label("this comment is never closed")
+                            .hint("close it with `*/`"),
+                    )
                 }
             },
             b'(' | b'[' | b'{' => {
                 tokens += 1;
                 depth += 1;
                 if depth > MAX_NESTING {
-                    return Ok(Diagnostic::error("E0004", format!("brackets nested more than {MAX_NESTING} deep"))
-                        .at(Span::new(file, i, i + 1))
-                        .label("too deep here")
-                        .hint("split the expression with `let` definitions"));
+                    return ControlFlow::Break(
+                        Diagnostic::error("E0004", format!("brackets nested more than {MAX_NESTING} deep"))
+                            .at(Span::new(file, i, i + 1))
+                            .label("too deep here")
+                            .hint("split the expression with `let` definitions"),
+                    );
                 }
             }
             b')' | b']' | b'}' => {
@@ -188,11 +201,11 @@ fn prescan_inner(file: FileId, text: &str) -> std::result::Result<Diagnostic, us
         }
         i += 1;
     }
-    Err(tokens)
+    ControlFlow::Continue(tokens)
 }
 
 fn parse_inner(file: FileId, text: &str, tokens: usize) -> Result<File, Vec<Diagnostic>> {
-    let mut pairs = run_pest(file, Rule::file, text, tokens).map_err(|d| vec![d])?;
+    let mut pairs = run_pest(file, Rule::file, text, tokens)?;
     let mut lw = Lower { file, errors: Vec::new(), depth: 0 };
     let top = pairs.next().expect("the file rule always yields one pair");
     let mut items = Vec::new();
@@ -213,8 +226,8 @@ fn parse_inner(file: FileId, text: &str, tokens: usize) -> Result<File, Vec<Diag
 
 /// Parses a single expression (tests, and `rdaa eval`-style tools).
 pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Vec<Diagnostic>> {
-    let tokens = prescan(file, text).map_err(|d| vec![d])?;
-    let mut pairs = run_pest(file, Rule::expr_only, text, tokens).map_err(|d| vec![d])?;
+    let tokens = prescan(file, text)?;
+    let mut pairs = run_pest(file, Rule::expr_only, text, tokens)?;
     let mut lw = Lower { file, errors: Vec::new(), depth: 0 };
     let p = pairs.next().unwrap().into_inner().next().unwrap();
     let e = lw.expr(p);
@@ -227,7 +240,7 @@ pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Vec<Diagnostic>> {
 
 /// Parses a unit expression alone (CSV headers).
 pub fn parse_unit(file: FileId, text: &str) -> Result<UnitExpr, Vec<Diagnostic>> {
-    let mut pairs = run_pest(file, Rule::unit_only, text, text.len()).map_err(|d| vec![d])?;
+    let mut pairs = run_pest(file, Rule::unit_only, text, text.len())?;
     let mut lw = Lower { file, errors: Vec::new(), depth: 0 };
     let p = pairs.next().unwrap().into_inner().next().unwrap();
     let u = lw.unit_expr(p);
@@ -565,7 +578,7 @@ impl Lower {
                 }
                 Item::Study(Study { name, title, step, runs, span })
             }
-            Rule::sweep_item => Item::Sweep(self.sweep(it, span)?),
+            Rule::sweep_item => Item::Sweep(Box::new(self.sweep(it, span)?)),
             _ => return None,
         })
     }
@@ -611,7 +624,7 @@ impl Lower {
                     sw.vary.push(Vary { name, levels, unit, span: mspan });
                 }
                 Rule::sample_def => {
-                    let inner = m.into_inner().filter(|x| !is_kw(x.as_rule())).next();
+                    let inner = m.into_inner().find(|x| !is_kw(x.as_rule()));
                     sw.sample = match inner {
                         Some(r) if r.as_rule() == Rule::sample_random => {
                             let mut ri = r.into_inner();
