@@ -535,7 +535,7 @@ fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
     out.push('\n');
     let ids: Vec<String> = search.all_ids().into_iter().filter(|id| prefix.map_or(true, |p| id.starts_with(p))).collect();
     let (world, mut diags) = loader::load_modules(&ids, &search);
-    diags.extend(study::check(&world, None).1);
+    diags.extend(crate::check::study(&world, None).1);
     let failed_files: std::collections::HashSet<diag::FileId> =
         diags.iter().filter(|d| d.severity == diag::Severity::Error).filter_map(|d| d.span.map(|s| s.file)).collect();
     let mut failed = 0;

@@ -20,7 +20,7 @@ fn text(o: &Output) -> String {
 fn check_text(name: &str, src: &str) -> (rdaa::loader::World, Vec<rdaa::diag::Diagnostic>) {
     let search = SearchPath::new(&[], None);
     let (world, mut diags) = loader::load_text(name, src, &search);
-    diags.extend(rdaa::study::check(&world, None).1);
+    diags.extend(rdaa::check::study(&world, None).1);
     (world, diags)
 }
 
@@ -35,7 +35,7 @@ fn a_chain_of_5000_imports_loads_without_a_crash() {
     }
     let o = rdaa(&["check", dir.path().join("f0.rdaa").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    assert!(text(&o).contains("1 geometries"), "the end of the chain was reached: {}", text(&o));
+    assert!(text(&o).contains("1 geometry,"), "the end of the chain was reached: {}", text(&o));
 }
 
 /// Module `c.m{i}` uses `c.m{i+1}`; the last one uses nothing.
@@ -86,7 +86,7 @@ fn fifty_thousand_leg_errors_are_each_located() {
     let (world, diags) = loader::load_text("legs.rdaa", &src, &search);
     assert!(diags.is_empty(), "{diags:?}");
     let mut diags = Vec::new();
-    rdaa::study::mission(&world.missions[0].item, &mut diags, &mut Vec::new());
+    rdaa::check::mission::derive(&world.missions[0].item, &mut diags, &mut Vec::new());
     assert_eq!(diags.len(), n);
     for (i, d) in diags.iter().enumerate() {
         assert_eq!(d.code, "E0404");
@@ -112,7 +112,7 @@ fn time_fifty_thousand_leg_errors() {
     let search = SearchPath::new(&[], None);
     let (world, _) = loader::load_text("legs.rdaa", &src, &search);
     let mut diags = Vec::new();
-    rdaa::study::mission(&world.missions[0].item, &mut diags, &mut Vec::new());
+    rdaa::check::mission::derive(&world.missions[0].item, &mut diags, &mut Vec::new());
     let t = std::time::Instant::now();
     let rendered = rdaa::diag::render(&world.sources, &diags);
     println!("render 50,000 diagnostics ({} bytes): {:.3} s", rendered.len(), t.elapsed().as_secs_f64());
