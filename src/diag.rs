@@ -187,19 +187,45 @@ fn render_one(sources: &Sources, d: &Diagnostic, out: &mut String) {
         Severity::Error => "error",
         Severity::Warning => "warning",
     };
-    let _ = writeln!(out, "{sev}[{}]: {}", d.code, d.message);
+    let _ = writeln!(out, "{sev}[{}]: {}", d.code, fit(&d.message));
     if let Some(span) = d.span {
-        snippet(sources, span, d.label.as_deref(), '^', out);
+        snippet(sources, span, d.label.as_deref().map(fit).as_deref(), '^', out);
     } else if let Some(label) = &d.label {
-        let _ = writeln!(out, "  = {label}");
+        let _ = writeln!(out, "  = {}", fit(label));
     }
     for (span, text) in &d.notes {
-        snippet(sources, *span, Some(text), '-', out);
+        snippet(sources, *span, Some(&fit(text)), '-', out);
     }
     if let Some(h) = &d.hint {
-        let _ = writeln!(out, "  = hint: {h}");
+        let _ = writeln!(out, "  = hint: {}", fit(h));
     }
     out.push('\n');
+}
+
+/// The most characters one line of a rendered diagnostic (a message, label or hint) takes.
+const MAX_LINE_CHARS: usize = 600;
+
+/// A message, label or hint as it is shown: every `quoted` part longer than
+/// [`MAX_ECHO_PATH_CHARS`] shortened (our own examples and paths fit), and the whole cut at
+/// [`MAX_LINE_CHARS`]. Checks echo what
+/// the user wrote (a name, a list of the names defined); shortening here, where every
+/// diagnostic is rendered, keeps a 5 MB name or 40,000 names out of every message at once.
+fn fit(text: &str) -> Cow<'_, str> {
+    if text.len() <= MAX_ECHO_PATH_CHARS {
+        return Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len().min(MAX_LINE_CHARS * 4));
+    for (i, part) in text.split('`').enumerate() {
+        if i > 0 {
+            out.push('`');
+        }
+        // Odd parts are inside backticks.
+        out.push_str(if i % 2 == 1 { shorten_to(part, MAX_ECHO_PATH_CHARS) } else { Cow::Borrowed(part) }.as_ref());
+    }
+    match shorten_to(&out, MAX_LINE_CHARS) {
+        Cow::Borrowed(_) => Cow::Owned(out),
+        Cow::Owned(cut) => Cow::Owned(cut),
+    }
 }
 
 fn snippet(sources: &Sources, span: Span, label: Option<&str>, mark: char, out: &mut String) {
@@ -245,3 +271,30 @@ fn snippet(sources: &Sources, span: Span, label: Option<&str>, mark: char, out: 
 
 /// Every error of a phase at once; a phase returns `Err` only when it cannot go on.
 pub type Result<T> = std::result::Result<T, Vec<Diagnostic>>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 5 MB name echoed in a message, a label, a note and a hint renders in a few hundred
+    /// characters, and so does a hint listing 40,000 names.
+    #[test]
+    fn long_echoes_are_shortened_when_rendered() {
+        let mut sources = Sources::default();
+        let huge = "x".repeat(5_000_000);
+        let text = format!("geometry g {{ mass = {huge} }}\n");
+        let f = sources.add("big.rdaa".into(), None, text);
+        let at = Span::new(f, 20, 20 + huge.len());
+        let d = Diagnostic::error("E0310", format!("unknown name `{huge}`"))
+            .at(at)
+            .label(format!("`{huge}` is not defined"))
+            .note(at, format!("`{huge}` again"))
+            .hint(format!("names: {}", (0..40_000).map(|i| format!("g{i}")).collect::<Vec<_>>().join(", ")));
+        let out = render(&sources, &[d]);
+        assert!(out.len() < 3_000, "{} bytes", out.len());
+        assert!(out.contains("unknown name `xxxx"), "{out}");
+        assert!(out.contains("names: g0, g1, g2"), "{out}");
+        // Short texts are left as they are.
+        assert_eq!(fit("unknown name `mass`"), "unknown name `mass`");
+    }
+}
