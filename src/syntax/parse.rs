@@ -980,7 +980,19 @@ impl Lower {
                 let mut it = p.into_inner();
                 let num = it.next().unwrap();
                 let text_span = self.span(&num);
+                // A literal whose digits are not all zero but which reads as 0 (`1e-400`) has
+                // underflowed: it would silently become zero.
+                let underflows = |t: &str| t.split(['e', 'E']).next().is_some_and(|m| m.bytes().any(|b| (b'1'..=b'9').contains(&b)));
                 let value = match num.as_str().parse::<f64>() {
+                    Ok(v) if v == 0.0 && underflows(num.as_str()) => {
+                        self.errors.push(
+                            Diagnostic::error("E0102", format!("number `{}` is out of range", shorten(num.as_str())))
+                                .at(text_span)
+                                .label("too small for a 64-bit float: it would be read as 0")
+                                .hint("numbers other than 0 must be at least about 4.9e-324 in size; write 0 if zero is meant"),
+                        );
+                        0.0
+                    }
                     Ok(v) if v.is_finite() => v,
                     _ => {
                         self.errors.push(
