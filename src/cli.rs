@@ -35,9 +35,6 @@ fn say(s: &str) -> Result<(), Error> {
     })
 }
 
-macro_rules! out {
-    ($($t:tt)*) => { emit(&format!($($t)*)) };
-}
 macro_rules! outln {
     ($($t:tt)*) => { emit(&format!("{}\n", format_args!($($t)*))) };
 }
@@ -332,7 +329,7 @@ fn dispatch(cli: &Cli) -> Result<(), Error> {
         Command::Check { file, departures, study } => cmd_check(&cli.global, file, *departures, study.as_deref()),
         Command::Run { file, out, format, quiet, study } => cmd_run(&cli.global, file, out.as_deref(), *format, *quiet, study.as_deref()),
         Command::Graph { file, study } => cmd_graph(&cli.global, file, study.as_deref()),
-        Command::Models { prefix } => legacy(cmd_models(&cli.global, prefix.as_deref())),
+        Command::Models { prefix } => cmd_models(&cli.global, prefix.as_deref()),
         Command::Units => cmd_units(),
         Command::Disasm { file, study } => cmd_disasm(&cli.global, file, study.as_deref()),
         Command::Compare { dir, json } => cmd_compare(dir, *json),
@@ -521,12 +518,11 @@ fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> Result<(), Error> 
 /// Lists the search path and every module on it. All modules load into one world (each
 /// file once, however long a chain of `use`s) and are checked as `rdaa check` would; a
 /// module with errors is marked, its diagnostics go to stderr and the exit code is 1.
-fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
+fn cmd_models(g: &Global, prefix: Option<&str>) -> Result<(), Error> {
     let search = SearchPath::new(&g.models, None);
     let problems = search.problems();
     if !problems.is_empty() {
-        print_diags(&World::default(), &problems);
-        return EXIT_IO;
+        return Err(Error::Unreadable { rendered: diag::render(&World::default().sources, &problems) });
     }
     let mut out = String::from("search path:\n");
     for r in &search.roots {
@@ -535,7 +531,8 @@ fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
     out.push('\n');
     let ids: Vec<String> = search.all_ids().into_iter().filter(|id| prefix.map_or(true, |p| id.starts_with(p))).collect();
     let (world, mut diags) = loader::load_modules(&ids, &search);
-    diags.extend(crate::check::study(&world, None).1);
+    // Every module checked on its own (what a study using it would find first).
+    diags.extend(crate::check::Context::new(&world).finish_diags());
     let failed_files: std::collections::HashSet<diag::FileId> =
         diags.iter().filter(|d| d.severity == diag::Severity::Error).filter_map(|d| d.span.map(|s| s.file)).collect();
     let mut failed = 0;
@@ -570,13 +567,13 @@ fn cmd_models(g: &Global, prefix: Option<&str>) -> u8 {
     if failed > 0 {
         out.push_str(&format!("{failed} of {} modules have errors\n", ids.len()));
     }
-    out!("{out}");
-    print_diags(&world, &diags);
+    say(&out)?;
+    let rendered = if diags.is_empty() { String::new() } else { diag::render(&world.sources, &diags) };
     if failed > 0 || diags.iter().any(|d| d.severity == diag::Severity::Error) {
-        EXIT_STUDY
-    } else {
-        EXIT_OK
+        return Err(Error::Study { rendered, message: None });
     }
+    eprint!("{rendered}");
+    Ok(())
 }
 fn cmd_units() -> Result<(), Error> {
     let mut out = crate::units::listing();
