@@ -231,13 +231,18 @@ pub enum PlotWhat {
         results: PathBuf,
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
-        /// Highlight the N lowest-cost feasible designs (repeatable; default 200 and 2000).
-        #[arg(long, value_name = "N")]
-        top: Vec<usize>,
-        /// Draw only feasible designs (outliers such as fuel blow-ups then stop squashing
-        /// the axes).
+        /// Also draw a figure with the N lowest-cost feasible designs highlighted (N >= 1;
+        /// repeatable; default 200 and 2000).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        top: Vec<u64>,
+        /// Draw only feasible designs (infeasible ones are otherwise drawn in grey, under
+        /// the feasible ones).
         #[arg(long)]
         feasible: bool,
+        /// Draw column COL on a log axis (repeatable). A positive column spanning more than
+        /// three decades gets one anyway.
+        #[arg(long, value_name = "COL")]
+        log: Vec<String>,
     },
     /// Convergence of an `rdaa optimize` run: starting designs and each search's best cost.
     Optimize {
@@ -752,23 +757,30 @@ fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
             }
             crate::figures::mission_profiles(out, &missions)
         }
-        PlotWhat::Sweep { results, out, top, feasible } => {
-            let tops: Vec<usize> =
-                if top.is_empty() { vec![0, 200, 2000] } else { std::iter::once(0).chain(top.iter().copied()).collect() };
-            crate::figures::sweep_plots(results, out, &tops, *feasible)
+        PlotWhat::Sweep { results, out, top, feasible, log } => {
+            let tops: Vec<usize> = if top.is_empty() { vec![200, 2000] } else { top.iter().map(|&t| t.min(usize::MAX as u64) as usize).collect() };
+            let opts = crate::figures::SweepOptions { tops, feasible_only: *feasible, log: log.clone() };
+            crate::figures::sweep_plots(results, out, &opts)
         }
         PlotWhat::Optimize { results, out } => crate::figures::optimize_plot(results, out),
     };
     match res {
-        Ok(paths) => {
-            for p in paths {
+        Ok(drawn) => {
+            for w in &drawn.warnings {
+                eprintln!("warning: {w}");
+            }
+            for p in drawn.paths {
                 outln!("wrote {}", p.display());
             }
             EXIT_OK
         }
-        Err(msg) => {
-            eprintln!("error: {msg}");
-            EXIT_IO
+        Err(crate::figures::FigureError::Study(rendered)) => {
+            eprint!("{rendered}");
+            EXIT_STUDY
+        }
+        Err(e) => {
+            eprintln!("error: {}", e.message());
+            e.exit_code()
         }
     }
 }

@@ -1,7 +1,10 @@
 //! Line charts (x-y plots of one or more series) as SVG.
 
-use super::svg::{escape, text_width, Svg};
-use super::ticks::{nice_ticks, tick_labels};
+use super::font::{fit_text, text_width, LABEL_SIZE, LEGEND_SIZE, TICK_SIZE, TITLE_SIZE};
+use super::clip::clipped_runs;
+use super::labels::{nearest_on, Placer};
+use super::svg::{escape, Svg};
+use super::ticks::{log_ticks, nice_ticks, tick_labels};
 
 /// A colour-blind-friendly palette (Okabe & Ito, 2008), in the order series take it. Yellow,
 /// hard to see on white, comes last.
@@ -28,8 +31,11 @@ pub struct LineChart {
     pub y_range: Option<(f64, f64)>,
     pub series: Vec<Series>,
     pub legend: Legend,
-    /// Text labels at data coordinates (e.g. mission legs), drawn just above the point.
+    /// Text labels at data coordinates (e.g. mission legs), set next to their point where
+    /// they cover no line and no other label, with a leader line when they had to move away.
     pub annotations: Vec<Annotation>,
+    /// A logarithmic y axis; points with y <= 0 cannot be drawn on it and are skipped.
+    pub y_log: bool,
 }
 
 /// One polyline. Non-finite points (NaN, ±inf) are skipped and break the line.
@@ -91,10 +97,6 @@ pub struct Annotation {
     pub text: String,
 }
 
-pub(crate) const TITLE_SIZE: f64 = 16.0;
-pub(crate) const LABEL_SIZE: f64 = 13.0;
-pub(crate) const TICK_SIZE: f64 = 11.0;
-pub(crate) const LEGEND_SIZE: f64 = 11.5;
 pub(crate) const INK: &str = "#222222";
 pub(crate) const AXIS: &str = "#333333";
 pub(crate) const GRID: &str = "#e2e2e2";
@@ -160,122 +162,69 @@ pub(crate) fn num_fine(v: f64) -> String {
     }
 }
 
-/// Which box edge a clipped end lies on (so it can be set exactly, not interpolated).
-#[derive(Clone, Copy)]
-enum Edge {
-    None,
-    X(f64),
-    Y(f64),
-}
-
-/// Liang–Barsky: the part of segment p→q inside the box, as parameters (t0, t1) in [0, 1]
-/// with the edges they were cut at.
-fn clip_segment(p: (f64, f64), q: (f64, f64), b: (f64, f64, f64, f64)) -> Option<(f64, Edge, f64, Edge)> {
-    let (xmin, xmax, ymin, ymax) = b;
-    let dx = q.0 - p.0;
-    let dy = q.1 - p.1;
-    let (mut t0, mut e0) = (0.0f64, Edge::None);
-    let (mut t1, mut e1) = (1.0f64, Edge::None);
-    for (pk, qk, edge) in [
-        (-dx, p.0 - xmin, Edge::X(xmin)),
-        (dx, xmax - p.0, Edge::X(xmax)),
-        (-dy, p.1 - ymin, Edge::Y(ymin)),
-        (dy, ymax - p.1, Edge::Y(ymax)),
-    ] {
-        if pk == 0.0 {
-            if qk < 0.0 {
-                return None;
-            }
-        } else {
-            let r = qk / pk;
-            if pk < 0.0 {
-                if r > t0 {
-                    (t0, e0) = (r, edge);
-                }
-            } else if r < t1 {
-                (t1, e1) = (r, edge);
-            }
-            if t0 > t1 {
-                return None;
-            }
-        }
-    }
-    if t0.is_finite() && t1.is_finite() {
-        Some((t0, e0, t1, e1))
-    } else {
-        None
-    }
-}
-
-/// The point at parameter `t` on p→q, exactly on `edge` when it was cut there, kept in the box.
-fn point_at(p: (f64, f64), q: (f64, f64), t: f64, edge: Edge, b: (f64, f64, f64, f64)) -> (f64, f64) {
-    let lerp = |a: f64, c: f64| a + (c - a) * t;
-    let (x, y) = match edge {
-        Edge::None => return if t <= 0.0 { p } else { q },
-        Edge::X(x) => (x, lerp(p.1, q.1)),
-        Edge::Y(y) => (lerp(p.0, q.0), y),
-    };
-    (x.clamp(b.0, b.1), y.clamp(b.2, b.3))
-}
-
-/// Splits `points` into polylines inside the box: non-finite points break the line, segments
-/// are clipped to the box, and a line leaving and re-entering the box becomes two polylines.
-pub(crate) fn clipped_runs(points: &[(f64, f64)], b: (f64, f64, f64, f64)) -> Vec<Vec<(f64, f64)>> {
-    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
-    let mut run: Vec<(f64, f64)> = Vec::new();
-    let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
-    let flush = |run: &mut Vec<(f64, f64)>, runs: &mut Vec<Vec<(f64, f64)>>| {
-        if run.len() >= 2 {
-            runs.push(std::mem::take(run));
-        } else {
-            run.clear();
-        }
-    };
-    for w in points.windows(2) {
-        let (p, q) = (w[0], w[1]);
-        if !(finite(&p) && finite(&q)) {
-            flush(&mut run, &mut runs);
-            continue;
-        }
-        match clip_segment(p, q, b) {
-            None => flush(&mut run, &mut runs),
-            Some((t0, e0, t1, e1)) => {
-                let a = point_at(p, q, t0, e0, b);
-                let e = point_at(p, q, t1, e1, b);
-                if t0 > 0.0 || run.is_empty() {
-                    flush(&mut run, &mut runs);
-                    run.push(a);
-                }
-                run.push(e);
-                if t1 < 1.0 {
-                    flush(&mut run, &mut runs);
-                }
-            }
-        }
-    }
-    flush(&mut run, &mut runs);
-    runs
-}
-
 /// Renders the chart as an SVG document of `width` × `height` pixels.
 pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
     let width = width.max(120);
     let height = height.max(90);
     let mut svg = Svg::new(width, height);
-    let (w, h) = (svg.width(), svg.height());
+    draw_chart(&mut svg, c, width as f64, height as f64);
+    svg.finish()
+}
 
-    let (x0, x1) = c.x_range.and_then(sane_range).unwrap_or_else(|| auto_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0))));
-    let (y0, y1) = c.y_range.and_then(sane_range).unwrap_or_else(|| auto_range(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1))));
+/// Where the plot area is, the data ranges it shows and the ticks of both axes. On a log
+/// axis the y values (data, range, ticks) are decimal logarithms.
+struct Frame {
+    left: f64,
+    top: f64,
+    plot_w: f64,
+    plot_h: f64,
+    x: (f64, f64),
+    y: (f64, f64),
+    x_ticks: Vec<(f64, String)>,
+    y_ticks: Vec<(f64, String)>,
+}
+
+impl Frame {
+    fn px(&self, x: f64) -> f64 {
+        self.left + (x - self.x.0) / (self.x.1 - self.x.0) * self.plot_w
+    }
+    fn py(&self, y: f64) -> f64 {
+        self.bottom() - (y - self.y.0) / (self.y.1 - self.y.0) * self.plot_h
+    }
+    fn right(&self) -> f64 {
+        self.left + self.plot_w
+    }
+    fn bottom(&self) -> f64 {
+        self.top + self.plot_h
+    }
+    fn bounds(&self) -> (f64, f64, f64, f64) {
+        (self.x.0, self.x.1, self.y.0, self.y.1)
+    }
+}
+
+/// The series' points with y as drawn: its decimal log on a log axis (NaN where y <= 0).
+fn drawn_points(c: &LineChart) -> Vec<Vec<(f64, f64)>> {
+    let ty = |y: f64| if !c.y_log { y } else if y > 0.0 { y.log10() } else { f64::NAN };
+    c.series.iter().map(|s| s.points.iter().map(|&(x, y)| (x, ty(y))).collect()).collect()
+}
+
+fn layout(c: &LineChart, pts: &[Vec<(f64, f64)>], w: f64, h: f64) -> Frame {
+    let x = c.x_range.and_then(sane_range).unwrap_or_else(|| auto_range(pts.iter().flatten().map(|p| p.0)));
+    let y_given = c.y_range.map(|(a, b)| if c.y_log { (a.log10(), b.log10()) } else { (a, b) });
+    let y = y_given.and_then(sane_range).unwrap_or_else(|| auto_range(pts.iter().flatten().map(|p| p.1)));
 
     // Vertical layout first: it does not depend on the tick labels.
     let top = if c.title.is_empty() { 14.0 } else { 14.0 + TITLE_SIZE + 12.0 };
     let bottom_margin = 6.0 + 6.0 + TICK_SIZE + if c.x_label.is_empty() { 10.0 } else { 12.0 + LABEL_SIZE + 10.0 };
     let plot_h = (h - top - bottom_margin).max(20.0).round();
-    let bottom = top + plot_h;
-
-    let (y_step, y_ticks) = nice_ticks(y0, y1, ((plot_h / 50.0).round() as usize).clamp(2, 10));
-    let y_labels = tick_labels(&y_ticks, y_step);
-    let y_label_w = y_labels.iter().map(|s| text_width(s, TICK_SIZE)).fold(0.0, f64::max);
+    let target = ((plot_h / 40.0).round() as usize).clamp(2, 10);
+    let y_ticks = if c.y_log {
+        log_ticks(y.0, y.1, target)
+    } else {
+        let (step, ticks) = nice_ticks(y.0, y.1, target);
+        ticks.iter().copied().zip(tick_labels(&ticks, step)).collect()
+    };
+    let y_label_w = y_ticks.iter().map(|t| text_width(&t.1, TICK_SIZE)).fold(0.0, f64::max);
     let left = (10.0 + if c.y_label.is_empty() { 0.0 } else { LABEL_SIZE + 10.0 } + y_label_w + 6.0 + 6.0).round();
 
     // The last x tick label is centred on the right edge: leave room for half of it.
@@ -283,183 +232,229 @@ pub fn line_chart_svg(c: &LineChart, width: u32, height: u32) -> String {
     let plot_w_guess = (w - left - right_guess).max(20.0);
     // Fewer x ticks while their labels would crowd each other.
     let mut target = ((plot_w_guess / 80.0).round() as usize).clamp(2, 10);
-    let (x_ticks, x_labels) = loop {
-        let (step, ticks) = nice_ticks(x0, x1, target);
+    let x_ticks = loop {
+        let (step, ticks) = nice_ticks(x.0, x.1, target);
         let labels = tick_labels(&ticks, step);
         let widest = labels.iter().map(|l| text_width(l, TICK_SIZE)).fold(0.0, f64::max);
-        let spacing = step / (x1 - x0) * plot_w_guess;
+        let spacing = step / (x.1 - x.0) * plot_w_guess;
         if widest + 12.0 <= spacing || target <= 2 {
-            break (ticks, labels);
+            break ticks.into_iter().zip(labels).collect::<Vec<_>>();
         }
         target -= 1;
     };
-    let last_half = x_labels.last().map(|s| text_width(s, TICK_SIZE) / 2.0).unwrap_or(0.0);
+    let last_half = x_ticks.last().map(|t| text_width(&t.1, TICK_SIZE) / 2.0).unwrap_or(0.0);
     let right = right_guess.max(last_half + 8.0);
     let plot_w = (w - left - right).max(20.0).round();
-    let plot_right = left + plot_w;
+    Frame { left, top, plot_w, plot_h, x, y, x_ticks, y_ticks }
+}
 
-    let px = |x: f64| left + (x - x0) / (x1 - x0) * plot_w;
-    let py = |y: f64| bottom - (y - y0) / (y1 - y0) * plot_h;
+/// The chart drawn into `svg` in a `w` × `h` box at the origin (a caller stacking panels
+/// translates it).
+pub(crate) fn draw_chart(svg: &mut Svg, c: &LineChart, w: f64, h: f64) {
+    let pts = drawn_points(c);
+    let f = layout(c, &pts, w, h);
+    draw_grid(svg, &f);
+    let lines = draw_series(svg, c, &pts, &f);
+    draw_frame(svg, &f);
+    draw_titles(svg, c, &f);
+    let legend = legend_layout(c, &f);
+    let mut placer = Placer::new((f.left + 2.0, f.top + 2.0, f.right() - 2.0, f.bottom() - 2.0));
+    for l in &lines {
+        placer.avoid_polyline(l);
+    }
+    if let Some(l) = &legend {
+        placer.avoid_box(l.rect);
+    }
+    draw_annotations(svg, c, &f, &mut placer);
+    if let Some(l) = legend {
+        draw_legend(svg, c, &l);
+    }
+}
 
-    // Grid.
+fn draw_grid(svg: &mut Svg, f: &Frame) {
     svg.open_group(&format!("stroke=\"{GRID}\" stroke-width=\"1\""));
-    for &t in &x_ticks {
-        let x = px(t);
-        if (x - left).abs() > 0.5 && (x - plot_right).abs() > 0.5 {
-            svg.line(x, top, x, bottom, "");
+    for (t, _) in &f.x_ticks {
+        let x = f.px(*t);
+        if (x - f.left).abs() > 0.5 && (x - f.right()).abs() > 0.5 {
+            svg.line(x, f.top, x, f.bottom(), "");
         }
     }
-    for &t in &y_ticks {
-        let y = py(t);
-        if (y - top).abs() > 0.5 && (y - bottom).abs() > 0.5 {
-            svg.line(left, y, plot_right, y, "");
+    for (t, _) in &f.y_ticks {
+        let y = f.py(*t);
+        if (y - f.top).abs() > 0.5 && (y - f.bottom()).abs() > 0.5 {
+            svg.line(f.left, y, f.right(), y, "");
         }
     }
     svg.close_group();
+}
 
-    // Series, clipped to the plot area.
-    let bounds = (x0, x1, y0, y1);
-    for (i, s) in c.series.iter().enumerate() {
+/// The series, clipped to the plot area; returns the drawn polylines in pixels.
+fn draw_series(svg: &mut Svg, c: &LineChart, pts: &[Vec<(f64, f64)>], f: &Frame) -> Vec<Vec<(f64, f64)>> {
+    let mut drawn = Vec::new();
+    let (x0, x1, y0, y1) = f.bounds();
+    for (i, (s, points)) in c.series.iter().zip(pts).enumerate() {
         let color = series_color(s, i);
         let attrs = stroke_attrs(&color, s.width, s.style);
-        let runs = if s.style == Style::Points { Vec::new() } else { clipped_runs(&s.points, bounds) };
+        let runs = if s.style == Style::Points { Vec::new() } else { clipped_runs(points, f.bounds()) };
         if !runs.is_empty() {
             svg.open_group(&attrs);
             for run in runs {
-                let pts: Vec<(f64, f64)> = run.iter().map(|&(x, y)| (px(x), py(y))).collect();
-                svg.polyline(&pts, "");
+                let p: Vec<(f64, f64)> = run.iter().map(|&(x, y)| (f.px(x), f.py(y))).collect();
+                svg.polyline(&p, "");
+                drawn.push(p);
             }
             svg.close_group();
         }
         if s.markers || s.style == Style::Points {
             let r = marker_radius(s.width);
             svg.open_group(&format!("fill=\"{color}\""));
-            for &(x, y) in &s.points {
+            for &(x, y) in points {
                 if x.is_finite() && y.is_finite() && x >= x0 && x <= x1 && y >= y0 && y <= y1 {
-                    svg.circle(px(x), py(y), r, "");
+                    svg.circle(f.px(x), f.py(y), r, "");
                 }
             }
             svg.close_group();
         }
     }
+    drawn
+}
 
-    // Frame, ticks and tick labels.
-    svg.rect(left, top, plot_w, plot_h, &format!("fill=\"none\" stroke=\"{AXIS}\" stroke-width=\"1\""));
+fn draw_frame(svg: &mut Svg, f: &Frame) {
+    svg.rect(f.left, f.top, f.plot_w, f.plot_h, &format!("fill=\"none\" stroke=\"{AXIS}\" stroke-width=\"1\""));
     svg.open_group(&format!("stroke=\"{AXIS}\" stroke-width=\"1\""));
-    for &t in &x_ticks {
-        svg.line(px(t), bottom, px(t), bottom + 5.0, "");
+    for (t, _) in &f.x_ticks {
+        svg.line(f.px(*t), f.bottom(), f.px(*t), f.bottom() + 5.0, "");
     }
-    for &t in &y_ticks {
-        svg.line(left - 5.0, py(t), left, py(t), "");
+    for (t, _) in &f.y_ticks {
+        svg.line(f.left - 5.0, f.py(*t), f.left, f.py(*t), "");
     }
     svg.close_group();
     svg.open_group(&format!("font-size=\"{TICK_SIZE}\" fill=\"{INK}\""));
-    for (t, l) in x_ticks.iter().zip(&x_labels) {
-        svg.text(px(*t), bottom + 6.0 + 4.0 + TICK_SIZE * 0.8, l, "text-anchor=\"middle\"");
+    for (t, l) in &f.x_ticks {
+        svg.text(f.px(*t), f.bottom() + 6.0 + 4.0 + TICK_SIZE * 0.8, l, "text-anchor=\"middle\"");
     }
-    for (t, l) in y_ticks.iter().zip(&y_labels) {
-        svg.text(left - 8.0, py(*t) + TICK_SIZE * 0.36, l, "text-anchor=\"end\"");
+    for (t, l) in &f.y_ticks {
+        svg.text(f.left - 8.0, f.py(*t) + TICK_SIZE * 0.36, l, "text-anchor=\"end\"");
     }
     svg.close_group();
+}
 
-    // Title and axis labels.
+fn draw_titles(svg: &mut Svg, c: &LineChart, f: &Frame) {
+    let mid = f.left + f.plot_w / 2.0;
     if !c.title.is_empty() {
-        svg.text(
-            left + plot_w / 2.0,
-            14.0 + TITLE_SIZE * 0.8,
-            &c.title,
-            &format!("text-anchor=\"middle\" font-size=\"{TITLE_SIZE}\" fill=\"{INK}\""),
-        );
+        let t = fit_text(&c.title, TITLE_SIZE, f.plot_w + f.left);
+        let attrs = format!("text-anchor=\"middle\" font-size=\"{TITLE_SIZE}\" fill=\"{INK}\"");
+        svg.text(mid, 14.0 + TITLE_SIZE * 0.8, &t, &attrs);
     }
+    let label_attrs = format!("text-anchor=\"middle\" font-size=\"{LABEL_SIZE}\" fill=\"{INK}\"");
     if !c.x_label.is_empty() {
-        svg.text(
-            left + plot_w / 2.0,
-            bottom + 6.0 + 4.0 + TICK_SIZE + 10.0 + LABEL_SIZE * 0.8,
-            &c.x_label,
-            &format!("text-anchor=\"middle\" font-size=\"{LABEL_SIZE}\" fill=\"{INK}\""),
-        );
+        let y = f.bottom() + 6.0 + 4.0 + TICK_SIZE + 10.0 + LABEL_SIZE * 0.8;
+        svg.text(mid, y, &fit_text(&c.x_label, LABEL_SIZE, f.plot_w), &label_attrs);
     }
     if !c.y_label.is_empty() {
         let x = 10.0 + LABEL_SIZE * 0.8;
-        svg.text_rotated(
-            x,
-            top + plot_h / 2.0,
-            -90.0,
-            &c.y_label,
-            &format!("text-anchor=\"middle\" font-size=\"{LABEL_SIZE}\" fill=\"{INK}\""),
-        );
+        svg.text_rotated(x, f.top + f.plot_h / 2.0, -90.0, &fit_text(&c.y_label, LABEL_SIZE, f.plot_h), &label_attrs);
     }
+}
 
-    // Annotations: above their point, kept inside the plot area, with a white halo.
-    let visible: Vec<&Annotation> =
-        c.annotations.iter().filter(|a| a.x.is_finite() && a.y.is_finite() && a.x >= x0 && a.x <= x1 && a.y >= y0 && a.y <= y1).collect();
-    if !visible.is_empty() {
-        svg.open_group(&format!(
-            "font-size=\"{TICK_SIZE}\" fill=\"{INK}\" stroke=\"#ffffff\" stroke-width=\"3\" \
-             stroke-linejoin=\"round\" paint-order=\"stroke\" text-anchor=\"middle\""
-        ));
-        // Boxes (x0, y0, x1, y1) of the labels placed so far: a label that would overlap one
-        // moves up a line (then below its point) instead, deterministically.
-        let mut placed: Vec<(f64, f64, f64, f64)> = Vec::new();
-        let row = TICK_SIZE + 3.0;
-        for a in visible {
-            let tw = text_width(&a.text, TICK_SIZE);
-            let lo = left + tw / 2.0 + 3.0;
-            let hi = plot_right - tw / 2.0 - 3.0;
-            let x = if lo <= hi { px(a.x).clamp(lo, hi) } else { left + plot_w / 2.0 };
-            let ymin = top + TICK_SIZE + 3.0;
-            let ymax = bottom - 4.0;
-            let above = py(a.y) - 6.0;
-            let below = py(a.y) + 6.0 + TICK_SIZE * 0.8;
-            let candidates = (0..4).map(|m| above - m as f64 * row).chain((0..3).map(|m| below + m as f64 * row));
-            let boxed = |y: f64| (x - tw / 2.0 - 2.0, y - TICK_SIZE * 0.8 - 1.0, x + tw / 2.0 + 2.0, y + TICK_SIZE * 0.25 + 1.0);
-            let free = |b: (f64, f64, f64, f64)| placed.iter().all(|p| b.2 <= p.0 || b.0 >= p.2 || b.3 <= p.1 || b.1 >= p.3);
-            let y = candidates
-                .filter(|&y| y >= ymin && y <= ymax)
-                .find(|&y| free(boxed(y)))
-                .unwrap_or_else(|| above.clamp(ymin, ymax.max(ymin)));
-            placed.push(boxed(y));
-            svg.text(x, y, &a.text, "");
+/// Annotations next to their point, off the lines, the legend and each other, with a white
+/// halo; a label that had to move away from its point gets a thin leader line to it.
+fn draw_annotations(svg: &mut Svg, c: &LineChart, f: &Frame, placer: &mut Placer) {
+    let (x0, x1, y0, y1) = f.bounds();
+    let ty = |y: f64| if !c.y_log { y } else if y > 0.0 { y.log10() } else { f64::NAN };
+    let visible: Vec<(f64, f64, String)> = c
+        .annotations
+        .iter()
+        .map(|a| (a.x, ty(a.y), a))
+        .filter(|(x, y, _)| x.is_finite() && y.is_finite() && *x >= x0 && *x <= x1 && *y >= y0 && *y <= y1)
+        .map(|(x, y, a)| (f.px(x), f.py(y), fit_text(&a.text, TICK_SIZE, f.plot_w - 8.0)))
+        .collect();
+    if visible.is_empty() {
+        return;
+    }
+    let mut leaders = Vec::new();
+    let mut texts = Vec::new();
+    for (x, y, text) in visible {
+        let b = placer.place((x, y), text_width(&text, TICK_SIZE) + 4.0, TICK_SIZE + 2.0);
+        let near = nearest_on(b, (x, y));
+        if (near.0 - x).hypot(near.1 - y) > 10.0 {
+            leaders.push(((x, y), near));
+        }
+        texts.push(((b.0 + b.2) / 2.0, b.3 - 1.0 - TICK_SIZE * 0.25, text));
+    }
+    if !leaders.is_empty() {
+        svg.open_group("stroke=\"#888888\" stroke-width=\"0.7\"");
+        for (p, q) in leaders {
+            svg.line(p.0, p.1, q.0, q.1, "");
         }
         svg.close_group();
     }
-
-    // Legend.
-    if c.legend != Legend::None {
-        let entries: Vec<(usize, &Series)> = c.series.iter().enumerate().filter(|(_, s)| !s.label.is_empty()).collect();
-        if !entries.is_empty() {
-            let pad = 8.0;
-            let sample = 30.0;
-            let row = LEGEND_SIZE * 1.55;
-            let text_w = entries.iter().map(|(_, s)| text_width(&s.label, LEGEND_SIZE)).fold(0.0, f64::max);
-            let bw = pad + sample + 7.0 + text_w + pad;
-            let bh = pad * 2.0 + row * entries.len() as f64 - (row - LEGEND_SIZE) + 2.0;
-            let inset = 10.0;
-            let bx = match c.legend {
-                Legend::TopLeft | Legend::BottomLeft => left + inset,
-                _ => plot_right - inset - bw,
-            };
-            let by = match c.legend {
-                Legend::TopLeft | Legend::TopRight => top + inset,
-                _ => bottom - inset - bh,
-            };
-            svg.rect(bx, by, bw, bh, "fill=\"#ffffff\" fill-opacity=\"0.9\" stroke=\"#a0a0a0\" stroke-width=\"0.8\"");
-            for (k, (i, s)) in entries.iter().enumerate() {
-                let color = series_color(s, *i);
-                let cy = by + pad + 1.0 + LEGEND_SIZE / 2.0 + row * k as f64;
-                let sx = bx + pad;
-                if s.style != Style::Points {
-                    svg.line(sx, cy, sx + sample, cy, &stroke_attrs(&color, s.width, s.style));
-                }
-                if s.markers || s.style == Style::Points {
-                    svg.circle(sx + sample / 2.0, cy, marker_radius(s.width), &format!("fill=\"{color}\""));
-                }
-                svg.text(sx + sample + 7.0, cy + LEGEND_SIZE * 0.36, &s.label, &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""));
-            }
-        }
+    svg.open_group(&format!(
+        "font-size=\"{TICK_SIZE}\" fill=\"{INK}\" stroke=\"#ffffff\" stroke-width=\"3\" \
+         stroke-linejoin=\"round\" paint-order=\"stroke\" text-anchor=\"middle\""
+    ));
+    for (x, y, text) in texts {
+        svg.text(x, y, &text, "");
     }
+    svg.close_group();
+}
 
-    svg.finish()
+struct LegendBox {
+    rect: (f64, f64, f64, f64),
+    entries: Vec<(usize, String)>,
+}
+
+const LEGEND_PAD: f64 = 8.0;
+const LEGEND_SAMPLE: f64 = 30.0;
+
+fn legend_layout(c: &LineChart, f: &Frame) -> Option<LegendBox> {
+    if c.legend == Legend::None {
+        return None;
+    }
+    let max_text = (f.plot_w - 2.0 * LEGEND_PAD - LEGEND_SAMPLE - 27.0).max(40.0);
+    let entries: Vec<(usize, String)> = c
+        .series
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.label.is_empty())
+        .map(|(i, s)| (i, fit_text(&s.label, LEGEND_SIZE, max_text)))
+        .collect();
+    if entries.is_empty() {
+        return None;
+    }
+    let row = LEGEND_SIZE * 1.55;
+    let text_w = entries.iter().map(|(_, t)| text_width(t, LEGEND_SIZE)).fold(0.0, f64::max);
+    let bw = LEGEND_PAD + LEGEND_SAMPLE + 7.0 + text_w + LEGEND_PAD;
+    let bh = LEGEND_PAD * 2.0 + row * entries.len() as f64 - (row - LEGEND_SIZE) + 2.0;
+    let inset = 10.0;
+    let bx = match c.legend {
+        Legend::TopLeft | Legend::BottomLeft => f.left + inset,
+        _ => f.right() - inset - bw,
+    };
+    let by = match c.legend {
+        Legend::TopLeft | Legend::TopRight => f.top + inset,
+        _ => f.bottom() - inset - bh,
+    };
+    Some(LegendBox { rect: (bx, by, bx + bw, by + bh), entries })
+}
+
+fn draw_legend(svg: &mut Svg, c: &LineChart, l: &LegendBox) {
+    let (bx, by, bx1, by1) = l.rect;
+    svg.rect(bx, by, bx1 - bx, by1 - by, "fill=\"#ffffff\" fill-opacity=\"0.9\" stroke=\"#a0a0a0\" stroke-width=\"0.8\"");
+    let row = LEGEND_SIZE * 1.55;
+    for (k, (i, text)) in l.entries.iter().enumerate() {
+        let s = &c.series[*i];
+        let color = series_color(s, *i);
+        let cy = by + LEGEND_PAD + 1.0 + LEGEND_SIZE / 2.0 + row * k as f64;
+        let sx = bx + LEGEND_PAD;
+        if s.style != Style::Points {
+            svg.line(sx, cy, sx + LEGEND_SAMPLE, cy, &stroke_attrs(&color, s.width, s.style));
+        }
+        if s.markers || s.style == Style::Points {
+            svg.circle(sx + LEGEND_SAMPLE / 2.0, cy, marker_radius(s.width), &format!("fill=\"{color}\""));
+        }
+        svg.text(sx + LEGEND_SAMPLE + 7.0, cy + LEGEND_SIZE * 0.36, text, &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""));
+    }
 }
 
 fn series_color(s: &Series, i: usize) -> String {
@@ -477,34 +472,6 @@ fn marker_radius(width: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn clipping_splits_and_trims() {
-        let b = (0.0, 10.0, 0.0, 10.0);
-        // Inside, out through the top, back in: two runs, each ending/starting on the edge.
-        let pts = [(1.0, 1.0), (2.0, 5.0), (3.0, 20.0), (4.0, 5.0), (5.0, 1.0)];
-        let runs = clipped_runs(&pts, b);
-        assert_eq!(runs.len(), 2);
-        assert_eq!(runs[0][0], (1.0, 1.0));
-        let end = runs[0].last().unwrap();
-        assert!((end.1 - 10.0).abs() < 1e-12);
-        let start = runs[1][0];
-        assert!((start.1 - 10.0).abs() < 1e-12);
-        assert_eq!(*runs[1].last().unwrap(), (5.0, 1.0));
-        // Entirely outside: nothing.
-        assert!(clipped_runs(&[(20.0, 20.0), (30.0, 30.0)], b).is_empty());
-        // Crossing the box from far outside: one segment from edge to edge.
-        let r = clipped_runs(&[(-1e300, 5.0), (1e300, 5.0)], b);
-        assert_eq!(r, vec![vec![(0.0, 5.0), (10.0, 5.0)]]);
-    }
-
-    #[test]
-    fn non_finite_points_break_the_line() {
-        let b = (0.0, 10.0, 0.0, 10.0);
-        let pts = [(1.0, 1.0), (2.0, 2.0), (f64::NAN, 3.0), (4.0, 4.0), (5.0, f64::INFINITY), (6.0, 6.0), (7.0, 7.0)];
-        let runs = clipped_runs(&pts, b);
-        assert_eq!(runs, vec![vec![(1.0, 1.0), (2.0, 2.0)], vec![(6.0, 6.0), (7.0, 7.0)]]);
-    }
 
     #[test]
     fn auto_range_pads_and_ignores_non_finite() {

@@ -21,16 +21,22 @@
 //! ```
 
 mod chart;
+mod clip;
+mod labels;
+mod font;
 mod parallel;
 mod raster;
+mod stack;
 mod svg;
 mod ticks;
 
+pub use font::{clip_chars, fit_text, text_width, FONT_FAMILY, MAX_TEXT_CHARS};
 pub use chart::{line_chart_svg, Annotation, Legend, LineChart, Series, Style, PALETTE};
-pub use parallel::{parallel_coordinates_svg, Axis, ParallelCoordinates, MAX_BASE_LINES};
+pub use parallel::{parallel_coordinates_svg, Axis, ParallelCoordinates, Scale, AUTO_LOG_RATIO, MAX_BASE_LINES};
 pub use raster::svg_to_png;
+pub use stack::{stacked_svg, Stacked, Table};
 pub use svg::escape as escape_xml;
-pub use ticks::{nice_step, nice_ticks, tick_labels};
+pub use ticks::{compact, group_thousands, log_ticks, nice_step, nice_ticks, ordinal, tick_labels};
 
 #[cfg(test)]
 mod tests {

@@ -1,9 +1,10 @@
 //! Parallel-coordinates plots (as the thesis's Figure 9.1): one vertical axis per column,
 //! every record a polyline through its values normalised per axis to [0, 1].
 
-use super::chart::{num_fine, AXIS, GRID, INK, LABEL_SIZE, LEGEND_SIZE, TICK_SIZE, TITLE_SIZE};
-use super::svg::{text_width, Svg};
-use super::ticks::{compact, group_thousands, nice_ticks, ordinal, tick_labels};
+use super::chart::{num_fine, AXIS, GRID, INK};
+use super::font::{fit_text, text_width, AXIS_LABEL_SIZE, LABEL_SIZE, LEGEND_SIZE, TICK_SIZE, TITLE_SIZE, VALUE_SIZE};
+use super::svg::Svg;
+use super::ticks::{compact, group_thousands, ordinal};
 
 /// Above this many records the base set is subsampled (every k-th record); highlighted records
 /// are always all drawn.
@@ -13,13 +14,14 @@ pub const MAX_BASE_LINES: usize = 20_000;
 /// stays distinct for colour-blind readers.
 const BASE_COLOR: &str = "#0072B2";
 const HIGHLIGHT_COLOR: &str = "#D55E00";
-const VALUE_SIZE: f64 = 10.0;
-const AXIS_LABEL_SIZE: f64 = 11.0;
+/// Records that matter less (infeasible designs): light grey, drawn under the others.
+const MUTED_COLOR: &str = "#9a9a9a";
 
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ParallelCoordinates {
     pub title: String,
-    /// One vertical axis per column, left to right.
+    /// One vertical axis per column, left to right. Columns whose finite values are all equal
+    /// get no axis; they are listed under the legend as "constant" with their value.
     pub axes: Vec<Axis>,
     /// Number of records; each axis has `lines` values (missing ones count as NaN).
     pub lines: usize,
@@ -29,13 +31,36 @@ pub struct ParallelCoordinates {
     pub highlight_label: String,
     /// Legend text for the other records, e.g. "all 15,500 designs".
     pub base_label: String,
+    /// Record indices drawn first, in light grey (e.g. the infeasible designs).
+    pub muted: Vec<usize>,
+    /// Legend text for the muted set, e.g. "infeasible".
+    pub muted_label: String,
+    /// A line under the legend (what was left out, for example).
+    pub note: String,
 }
 
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Axis {
     pub label: String,
     pub values: Vec<f64>,
+    pub scale: Scale,
 }
+
+/// How an axis maps values to its height.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Scale {
+    /// Logarithmic when every value is positive and they span more than [`AUTO_LOG_RATIO`].
+    #[default]
+    Auto,
+    Linear,
+    /// Logarithmic; an axis with a value <= 0 falls back to linear (callers check first).
+    Log,
+}
+
+/// A positive column whose maximum is more than this times its minimum (about three
+/// decades: 10^2.5) is drawn on a log axis, or its smallest values would all sit at the foot
+/// of the axis.
+pub const AUTO_LOG_RATIO: f64 = 316.227_766_016_837_94;
 
 /// Finite min and max of a column (`None` if it has no finite value).
 fn min_max(values: &[f64], lines: usize) -> Option<(f64, f64)> {
@@ -50,24 +75,50 @@ fn min_max(values: &[f64], lines: usize) -> Option<(f64, f64)> {
     (lo <= hi).then_some((lo, hi))
 }
 
-/// `label` shortened with an ellipsis so it is at most `max_w` pixels wide at `size`.
-fn fit_label(label: &str, size: f64, max_w: f64) -> String {
-    if text_width(label, size) <= max_w {
-        return label.to_string();
+/// A drawn axis: its column, range and whether it is logarithmic.
+struct Drawn {
+    col: usize,
+    lo: f64,
+    hi: f64,
+    log: bool,
+}
+
+impl Drawn {
+    /// `v` as a height in [0, 1] on this axis.
+    fn norm(&self, v: f64) -> Option<f64> {
+        if !v.is_finite() || (self.log && v <= 0.0) {
+            return None;
+        }
+        Some(if self.log { (v.ln() - self.lo.ln()) / (self.hi.ln() - self.lo.ln()) } else { (v - self.lo) / (self.hi - self.lo) })
     }
-    // No glyph is narrower than a tenth of the font size, so a label of more characters
-    // than that can never fit: cut it there first (a huge header must not take quadratic
-    // time).
-    let most = (max_w / (0.1 * size)).max(0.0) as usize + 1;
-    let mut chars: Vec<char> = label.chars().take(most).collect();
-    while !chars.is_empty() {
-        chars.pop();
-        let s: String = chars.iter().collect::<String>() + "…";
-        if text_width(&s, size) <= max_w {
-            return s;
+}
+
+/// The axes that vary (drawn) and the notes for those that do not ("mass (kg) = 2").
+fn drawn_axes(p: &ParallelCoordinates) -> (Vec<Drawn>, Vec<String>) {
+    let mut drawn = Vec::new();
+    let mut constant = Vec::new();
+    let mut empty = Vec::new();
+    for (col, a) in p.axes.iter().enumerate() {
+        match min_max(&a.values, p.lines) {
+            None => empty.push(a.label.clone()),
+            Some((lo, hi)) if hi <= lo => constant.push(format!("{} = {}", a.label, compact(lo))),
+            Some((lo, hi)) => {
+                let log = lo > 0.0 && (a.scale == Scale::Log || (a.scale == Scale::Auto && hi / lo > AUTO_LOG_RATIO));
+                drawn.push(Drawn { col, lo, hi, log });
+            }
         }
     }
-    "…".to_string()
+    let mut notes = Vec::new();
+    if !p.note.is_empty() {
+        notes.push(p.note.clone());
+    }
+    if !constant.is_empty() {
+        notes.push(format!("constant in every design: {}", constant.join(", ")));
+    }
+    if !empty.is_empty() {
+        notes.push(format!("no finite value: {}", empty.join(", ")));
+    }
+    (drawn, notes)
 }
 
 /// The base records drawn (not highlighted; every `k`-th record above [`MAX_BASE_LINES`]).
@@ -77,91 +128,125 @@ fn base_subsample(lines: usize, is_high: &[bool]) -> (usize, Vec<usize>) {
     (k, base)
 }
 
+/// The sets of records drawn, bottom to top: muted (grey), base (every `k`-th above
+/// [`MAX_BASE_LINES`]), highlighted. Each record is in one set at most.
+struct Sets {
+    muted: Vec<usize>,
+    base: Vec<usize>,
+    high: Vec<usize>,
+    every: usize,
+}
+
+fn sets(p: &ParallelCoordinates) -> Sets {
+    let lines = p.lines;
+    let mut class = vec![0u8; lines];
+    let mut high = Vec::new();
+    for &i in &p.highlight {
+        if i < lines && class[i] != 2 {
+            class[i] = 2;
+            high.push(i);
+        }
+    }
+    for &i in &p.muted {
+        if i < lines && class[i] == 0 {
+            class[i] = 1;
+        }
+    }
+    let is_high: Vec<bool> = class.iter().map(|c| *c == 2).collect();
+    let (every, sample) = base_subsample(lines, &is_high);
+    let (muted, base) = sample.into_iter().partition(|&i| class[i] == 1);
+    Sets { muted, base, high, every }
+}
+
+/// Pixel geometry of the plot area and the axes.
+struct Layout {
+    left: f64,
+    top: f64,
+    plot_w: f64,
+    plot_h: f64,
+    ax_x: Vec<f64>,
+    labels: Vec<String>,
+}
+
+impl Layout {
+    fn bottom(&self) -> f64 {
+        self.top + self.plot_h
+    }
+    fn py(&self, t: f64) -> f64 {
+        self.bottom() - t * self.plot_h
+    }
+}
+
+const MIN_LABEL_H: f64 = 6.0 + VALUE_SIZE + 8.0;
+
+fn layout(p: &ParallelCoordinates, axes: &[Drawn], header_rows: usize, w: f64, h: f64) -> Layout {
+    let title_h = if p.title.is_empty() { 0.0 } else { TITLE_SIZE + 10.0 };
+    let top = (14.0 + title_h + header_rows as f64 * (LEGEND_SIZE + 8.0) + 4.0 + VALUE_SIZE + 10.0).round();
+    let diag = std::f64::consts::FRAC_1_SQRT_2;
+    let max_label_w = ((h * 0.42 - MIN_LABEL_H - 12.0) / diag).max(30.0);
+    let labels: Vec<String> = axes
+        .iter()
+        .map(|a| {
+            let l = &p.axes[a.col].label;
+            fit_text(&if a.log { format!("{l}, log") } else { l.clone() }, AXIS_LABEL_SIZE, max_label_w)
+        })
+        .collect();
+    let label_ws: Vec<f64> = labels.iter().map(|l| text_width(l, AXIS_LABEL_SIZE)).collect();
+    let longest = label_ws.iter().cloned().fold(0.0, f64::max);
+    let bottom_margin = (MIN_LABEL_H + (longest + AXIS_LABEL_SIZE) * diag + 10.0).round();
+    let plot_h = (h - top - bottom_margin).max(40.0).round();
+    let ytick_w = text_width("0.8", TICK_SIZE);
+    let y_area = 10.0 + LABEL_SIZE + 10.0 + ytick_w + 6.0 + 6.0;
+    // The first axis's label runs down-left from its foot: the left margin must hold it.
+    let first_label = label_ws.first().copied().unwrap_or(0.0) * diag + 8.0;
+    let left = y_area.max(first_label).round();
+    let right = match axes.last() {
+        Some(a) => (text_width(&compact(a.lo), VALUE_SIZE).max(text_width(&compact(a.hi), VALUE_SIZE)) / 2.0 + 10.0).max(20.0),
+        None => 20.0,
+    };
+    let plot_w = (w - left - right).max(40.0).round();
+    let n = axes.len();
+    let ax_x = (0..n).map(|j| if n == 1 { left + plot_w / 2.0 } else { left + plot_w * j as f64 / (n - 1) as f64 }).collect();
+    Layout { left, top, plot_w, plot_h, ax_x, labels }
+}
+
 /// Renders the plot as an SVG document of `width` × `height` pixels.
 pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32) -> String {
     let width = width.max(200);
     let height = height.max(150);
     let mut svg = Svg::new(width, height);
     let (w, h) = (svg.width(), svg.height());
-    let n_axes = p.axes.len();
-    let lines = p.lines;
-
-    // Highlighted set: valid indices, each once, in the given order.
-    let mut is_high = vec![false; lines];
-    let mut high: Vec<usize> = Vec::new();
-    for &i in &p.highlight {
-        if i < lines && !is_high[i] {
-            is_high[i] = true;
-            high.push(i);
-        }
-    }
-    let (k, base) = base_subsample(lines, &is_high);
-
-    // Legend texts.
-    let mut base_text = p.base_label.clone();
-    if k > 1 {
-        let note = format!("every {} of {} shown", ordinal(k), group_thousands(lines));
-        base_text = if base_text.is_empty() { note } else { format!("{base_text} ({note})") };
-    }
-    let legend: Vec<(&str, String)> =
-        [(BASE_COLOR, base_text), (HIGHLIGHT_COLOR, p.highlight_label.clone())].into_iter().filter(|(_, t)| !t.is_empty()).collect();
-
-    // Per-axis normalisation and labels.
-    let ranges: Vec<Option<(f64, f64)>> = p.axes.iter().map(|a| min_max(&a.values, lines)).collect();
-    let norm = |j: usize, v: f64| -> Option<f64> {
-        if !v.is_finite() {
-            return None;
-        }
-        let (lo, hi) = ranges[j]?;
-        Some(if hi > lo { (v - lo) / (hi - lo) } else { 0.5 })
-    };
-
-    // Layout. Top: title, legend row, the max labels. Bottom: min labels, rotated axis labels.
-    let title_h = if p.title.is_empty() { 0.0 } else { TITLE_SIZE + 10.0 };
-    let legend_h = if legend.is_empty() { 0.0 } else { LEGEND_SIZE + 12.0 };
-    let top = (14.0 + title_h + legend_h + VALUE_SIZE + 10.0).round();
-    let min_label_h = 6.0 + VALUE_SIZE + 8.0;
-    let diag = std::f64::consts::FRAC_1_SQRT_2;
-    let max_label_w_allowed = ((h * 0.42 - min_label_h - 12.0) / diag).max(30.0);
-    let labels: Vec<String> = p.axes.iter().map(|a| fit_label(&a.label, AXIS_LABEL_SIZE, max_label_w_allowed)).collect();
-    let label_ws: Vec<f64> = labels.iter().map(|l| text_width(l, AXIS_LABEL_SIZE)).collect();
-    let longest = label_ws.iter().cloned().fold(0.0, f64::max);
-    let bottom_margin = (min_label_h + (longest + AXIS_LABEL_SIZE) * diag + 10.0).round();
-    let plot_h = (h - top - bottom_margin).max(40.0).round();
-    let bottom = top + plot_h;
-
-    let (y_step, y_ticks) = nice_ticks(0.0, 1.0, 5);
-    let y_labels = tick_labels(&y_ticks, y_step);
-    let ytick_w = y_labels.iter().map(|s| text_width(s, TICK_SIZE)).fold(0.0, f64::max);
-    let y_area = 10.0 + LABEL_SIZE + 10.0 + ytick_w + 6.0 + 6.0;
-    // The first axis's label runs down-left from its foot: the left margin must hold it.
-    let first_label = label_ws.first().copied().unwrap_or(0.0) * diag + 8.0;
-    let left = y_area.max(first_label).round();
-    let value_half = |j: usize| -> f64 {
-        match ranges[j] {
-            Some((lo, hi)) => text_width(&compact(lo), VALUE_SIZE).max(text_width(&compact(hi), VALUE_SIZE)) / 2.0,
-            None => 0.0,
-        }
-    };
-    let right = if n_axes > 0 { (value_half(n_axes - 1) + 10.0).max(20.0) } else { 20.0 };
-    let plot_w = (w - left - right).max(40.0).round();
-    let ax_x: Vec<f64> =
-        (0..n_axes).map(|j| if n_axes == 1 { left + plot_w / 2.0 } else { left + plot_w * j as f64 / (n_axes - 1) as f64 }).collect();
-    let py = |t: f64| bottom - t * plot_h;
+    let (axes, notes) = drawn_axes(p);
+    let sets = sets(p);
+    let legend = legend_entries(p, &sets);
+    let header_rows = usize::from(!legend.is_empty()) + notes.len();
+    let l = layout(p, &axes, header_rows, w, h);
 
     // Grid.
     svg.open_group(&format!("stroke=\"{GRID}\" stroke-width=\"1\""));
-    for &t in &y_ticks {
-        svg.line(left, py(t), left + plot_w, py(t), "");
+    for t in [0.0, 0.2, 0.4, 0.6, 0.8, 1.0] {
+        svg.line(l.left, l.py(t), l.left + l.plot_w, l.py(t), "");
     }
     svg.close_group();
+    let alphas = draw_records(&mut svg, p, &axes, &l, &sets);
+    draw_axes(&mut svg, &axes, &l);
+    draw_header(&mut svg, p, &legend, &notes, &alphas, &l);
+    svg.finish()
+}
 
-    // Records.
+/// Opacity of the muted and the base set, for the legend samples.
+struct Alphas {
+    muted: f64,
+    base: f64,
+    high: f64,
+}
+
+fn draw_records(svg: &mut Svg, p: &ParallelCoordinates, axes: &[Drawn], l: &Layout, sets: &Sets) -> Alphas {
     let record_points = |r: usize, out: &mut Vec<Vec<(f64, f64)>>| {
-        let mut run: Vec<(f64, f64)> = Vec::with_capacity(n_axes);
-        for (j, a) in p.axes.iter().enumerate() {
-            match a.values.get(r).and_then(|&v| norm(j, v)) {
-                Some(t) => run.push((ax_x[j], py(t))),
+        let mut run: Vec<(f64, f64)> = Vec::with_capacity(axes.len());
+        for (j, a) in axes.iter().enumerate() {
+            match p.axes[a.col].values.get(r).and_then(|&v| a.norm(v)) {
+                Some(t) => run.push((l.ax_x[j], l.py(t))),
                 None => {
                     if run.len() >= 2 {
                         out.push(std::mem::take(&mut run));
@@ -181,25 +266,34 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
     // average). Dense bundles stay darker than sparse regions instead of everything
     // saturating into one block of colour. 0.012 is about 3/255, the faintest step an 8-bit
     // renderer still accumulates.
-    let base_width = if base.len() > 2000 { 0.6 } else { 0.9 };
-    let overlap = base.len().max(1) as f64 * base_width / plot_h;
-    let base_alpha = (0.3 / overlap).clamp(0.012, 0.6);
-    let high_alpha = if high.len() > 100 { 0.65 } else { 0.9 };
-    let high_width = if high.len() > 1000 {
+    let alpha_for = |n: usize, width: f64| (0.3 / (n.max(1) as f64 * width / l.plot_h)).clamp(0.012, 0.6);
+    let width_for = |n: usize| if n > 2000 { 0.6 } else { 0.9 };
+    let (muted_w, base_w) = (width_for(sets.muted.len()), width_for(sets.base.len()));
+    let alphas = Alphas {
+        muted: alpha_for(sets.muted.len(), muted_w).max(0.05),
+        base: alpha_for(sets.base.len(), base_w),
+        high: if sets.high.len() > 100 { 0.65 } else { 0.9 },
+    };
+    let high_w = if sets.high.len() > 1000 {
         0.7
-    } else if high.len() > 100 {
+    } else if sets.high.len() > 100 {
         0.9
     } else {
         1.2
     };
     let mut runs = Vec::new();
-    if !base.is_empty() {
+    for (rows, color, width, alpha) in
+        [(&sets.muted, MUTED_COLOR, muted_w, alphas.muted), (&sets.base, BASE_COLOR, base_w, alphas.base), (&sets.high, HIGHLIGHT_COLOR, high_w, alphas.high)]
+    {
+        if rows.is_empty() {
+            continue;
+        }
         svg.open_group(&format!(
-            "fill=\"none\" stroke=\"{BASE_COLOR}\" stroke-width=\"{}\" stroke-opacity=\"{}\" stroke-linejoin=\"round\"",
-            num_fine(base_width),
-            num_fine(base_alpha)
+            "fill=\"none\" stroke=\"{color}\" stroke-width=\"{}\" stroke-opacity=\"{}\" stroke-linejoin=\"round\"",
+            num_fine(width),
+            num_fine(alpha)
         ));
-        for &r in &base {
+        for &r in rows {
             runs.clear();
             record_points(r, &mut runs);
             for run in &runs {
@@ -208,96 +302,129 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
         }
         svg.close_group();
     }
-    if !high.is_empty() {
-        svg.open_group(&format!(
-            "fill=\"none\" stroke=\"{HIGHLIGHT_COLOR}\" stroke-width=\"{}\" stroke-opacity=\"{}\" stroke-linejoin=\"round\"",
-            num_fine(high_width),
-            num_fine(high_alpha)
-        ));
-        for &r in &high {
-            runs.clear();
-            record_points(r, &mut runs);
-            for run in &runs {
-                svg.polyline(run, "");
-            }
-        }
-        svg.close_group();
-    }
+    alphas
+}
 
-    // Normalised-value axis (left) with ticks.
+/// The normalised scale on the left, each column's axis with its minimum and maximum (and
+/// its decades on a log axis), and the column names rotated under the axes.
+fn draw_axes(svg: &mut Svg, axes: &[Drawn], l: &Layout) {
+    let ticks = [0.0, 0.2, 0.4, 0.6, 0.8, 1.0];
     svg.open_group(&format!("stroke=\"{AXIS}\" stroke-width=\"1\""));
-    svg.line(left, top, left, bottom, "");
-    for &t in &y_ticks {
-        svg.line(left - 5.0, py(t), left, py(t), "");
+    svg.line(l.left, l.top, l.left, l.bottom(), "");
+    for t in ticks {
+        svg.line(l.left - 5.0, l.py(t), l.left, l.py(t), "");
+    }
+    for &x in &l.ax_x {
+        svg.line(x, l.top, x, l.bottom(), "");
+    }
+    for (a, &x) in axes.iter().zip(&l.ax_x) {
+        for (t, _) in decades(a) {
+            svg.line(x - 4.0, l.py(t), x + 4.0, l.py(t), "");
+        }
     }
     svg.close_group();
     svg.open_group(&format!("font-size=\"{TICK_SIZE}\" fill=\"{INK}\" text-anchor=\"end\""));
-    for (t, l) in y_ticks.iter().zip(&y_labels) {
-        svg.text(left - 8.0, py(*t) + TICK_SIZE * 0.36, l, "");
+    for (t, lab) in ticks.iter().zip(["0", "0.2", "0.4", "0.6", "0.8", "1"]) {
+        svg.text(l.left - 8.0, l.py(*t) + TICK_SIZE * 0.36, lab, "");
     }
     svg.close_group();
     svg.text_rotated(
         10.0 + LABEL_SIZE * 0.8,
-        top + plot_h / 2.0,
+        l.top + l.plot_h / 2.0,
         -90.0,
         "Normalised value",
         &format!("text-anchor=\"middle\" font-size=\"{LABEL_SIZE}\" fill=\"{INK}\""),
     );
-
-    // Column axes: line, max above, min below, label rotated 45° down-left from the foot.
-    svg.open_group(&format!("stroke=\"{AXIS}\" stroke-width=\"1\""));
-    for &x in &ax_x {
-        svg.line(x, top, x, bottom, "");
+    svg.open_group(&format!("font-size=\"{VALUE_SIZE}\" fill=\"{INK}\" text-anchor=\"middle\""));
+    for (a, &x) in axes.iter().zip(&l.ax_x) {
+        svg.text(x, l.top - 6.0, &compact(a.hi), "");
+        svg.text(x, l.bottom() + 6.0 + VALUE_SIZE * 0.8, &compact(a.lo), "");
     }
     svg.close_group();
-    svg.open_group(&format!("font-size=\"{VALUE_SIZE}\" fill=\"{INK}\" text-anchor=\"middle\""));
-    for (j, &x) in ax_x.iter().enumerate() {
-        let (lo, hi) = match ranges[j] {
-            Some((lo, hi)) => (compact(lo), compact(hi)),
-            None => ("no data".to_string(), "no data".to_string()),
-        };
-        svg.text(x, top - 6.0, &hi, "");
-        svg.text(x, bottom + 6.0 + VALUE_SIZE * 0.8, &lo, "");
+    // Decade labels beside a log axis, on a white halo so that the lines do not hide them.
+    svg.open_group(&format!(
+        "font-size=\"{}\" fill=\"{INK}\" stroke=\"#ffffff\" stroke-width=\"2.5\" paint-order=\"stroke\" text-anchor=\"start\"",
+        VALUE_SIZE - 1.0
+    ));
+    for (a, &x) in axes.iter().zip(&l.ax_x) {
+        for (t, lab) in decades(a) {
+            svg.text(x + 5.0, l.py(t) + (VALUE_SIZE - 1.0) * 0.36, &lab, "");
+        }
     }
     svg.close_group();
     svg.open_group(&format!("font-size=\"{AXIS_LABEL_SIZE}\" fill=\"{INK}\" text-anchor=\"end\""));
-    for (j, &x) in ax_x.iter().enumerate() {
-        let y = bottom + min_label_h + AXIS_LABEL_SIZE * 0.5;
+    for (lab, &x) in l.labels.iter().zip(&l.ax_x) {
+        let y = l.bottom() + MIN_LABEL_H + AXIS_LABEL_SIZE * 0.5;
         // Nudge right by a little so the text's top-right corner sits under the axis.
-        svg.text_rotated(x + AXIS_LABEL_SIZE * 0.35, y, -45.0, &labels[j], "");
+        svg.text_rotated(x + AXIS_LABEL_SIZE * 0.35, y, -45.0, lab, "");
     }
     svg.close_group();
+}
 
-    // Title and legend.
-    let cx = left + plot_w / 2.0;
+/// The decades strictly inside a log axis, as (height, label); none on a linear axis or
+/// when there are too many to label.
+fn decades(a: &Drawn) -> Vec<(f64, String)> {
+    if !a.log {
+        return Vec::new();
+    }
+    let (l0, l1) = (a.lo.log10(), a.hi.log10());
+    let first = l0.floor() as i64 + 1;
+    let last = l1.ceil() as i64 - 1;
+    if last < first {
+        return Vec::new();
+    }
+    let step = ((last - first + 1) as usize).div_ceil(8).max(1);
+    (first..=last).step_by(step).map(|e| ((e as f64 - l0) / (l1 - l0), compact(10f64.powi(e as i32)))).collect()
+}
+
+/// Legend entries (colour, text) for the sets that have a label.
+fn legend_entries(p: &ParallelCoordinates, sets: &Sets) -> Vec<(&'static str, String)> {
+    let mut base_text = p.base_label.clone();
+    if sets.every > 1 {
+        let note = format!("every {} of {} shown", ordinal(sets.every), group_thousands(p.lines));
+        base_text = if base_text.is_empty() { note } else { format!("{base_text} ({note})") };
+    }
+    [(MUTED_COLOR, p.muted_label.clone()), (BASE_COLOR, base_text), (HIGHLIGHT_COLOR, p.highlight_label.clone())]
+        .into_iter()
+        .filter(|(_, t)| !t.is_empty())
+        .collect()
+}
+
+fn draw_header(svg: &mut Svg, p: &ParallelCoordinates, legend: &[(&str, String)], notes: &[String], a: &Alphas, l: &Layout) {
+    let cx = l.left + l.plot_w / 2.0;
+    let avail = svg.width() - 16.0;
     let mut y = 14.0;
     if !p.title.is_empty() {
-        svg.text(cx, y + TITLE_SIZE * 0.8, &p.title, &format!("text-anchor=\"middle\" font-size=\"{TITLE_SIZE}\" fill=\"{INK}\""));
+        let attrs = format!("text-anchor=\"middle\" font-size=\"{TITLE_SIZE}\" fill=\"{INK}\"");
+        svg.text(cx, y + TITLE_SIZE * 0.8, &fit_text(&p.title, TITLE_SIZE, avail), &attrs);
         y += TITLE_SIZE + 10.0;
     }
     if !legend.is_empty() {
-        let sample = 28.0;
-        let gap = 7.0;
-        let sep = 28.0;
-        let item_w: Vec<f64> = legend.iter().map(|(_, t)| sample + gap + text_width(t, LEGEND_SIZE)).collect();
+        let (sample, gap, sep) = (28.0, 7.0, 28.0);
+        let per_item = (avail - sep * (legend.len() - 1) as f64) / legend.len() as f64 - sample - gap;
+        let texts: Vec<String> = legend.iter().map(|(_, t)| fit_text(t, LEGEND_SIZE, per_item.max(40.0))).collect();
+        let item_w: Vec<f64> = texts.iter().map(|t| sample + gap + text_width(t, LEGEND_SIZE)).collect();
         let total: f64 = item_w.iter().sum::<f64>() + sep * (legend.len() - 1) as f64;
         let mut x = (cx - total / 2.0).max(8.0);
         let cy = y + LEGEND_SIZE * 0.5 + 2.0;
-        for (i, (color, text)) in legend.iter().enumerate() {
-            let (sw, op) = if *color == BASE_COLOR { (2.0, base_alpha.max(0.5)) } else { (2.5, high_alpha) };
-            svg.line(
-                x,
-                cy,
-                x + sample,
-                cy,
-                &format!("stroke=\"{color}\" stroke-width=\"{}\" stroke-opacity=\"{}\"", num_fine(sw), num_fine(op)),
-            );
-            svg.text(x + sample + gap, cy + LEGEND_SIZE * 0.36, text, &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""));
+        for (i, (color, _)) in legend.iter().enumerate() {
+            let (sw, op) = match *color {
+                MUTED_COLOR => (2.0, a.muted.max(0.6)),
+                BASE_COLOR => (2.0, a.base.max(0.5)),
+                _ => (2.5, a.high),
+            };
+            let attrs = format!("stroke=\"{color}\" stroke-width=\"{}\" stroke-opacity=\"{}\"", num_fine(sw), num_fine(op));
+            svg.line(x, cy, x + sample, cy, &attrs);
+            svg.text(x + sample + gap, cy + LEGEND_SIZE * 0.36, &texts[i], &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""));
             x += item_w[i] + sep;
         }
+        y += LEGEND_SIZE + 8.0;
     }
-
-    svg.finish()
+    for n in notes {
+        let attrs = format!("text-anchor=\"middle\" font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\"");
+        svg.text(cx, y + LEGEND_SIZE, &fit_text(n, LEGEND_SIZE, avail), &attrs);
+        y += LEGEND_SIZE + 8.0;
+    }
 }
 
 #[cfg(test)]
@@ -314,12 +441,5 @@ mod tests {
         assert!(base.iter().all(|i| i % 3 == 0));
         let (k, base) = base_subsample(20_000, &vec![false; 20_000]);
         assert_eq!((k, base.len()), (1, 20_000));
-    }
-
-    #[test]
-    fn fit_label_shortens_with_ellipsis() {
-        assert_eq!(fit_label("rpm", 11.0, 100.0), "rpm");
-        let s = fit_label("a very long column label indeed", 11.0, 60.0);
-        assert!(s.ends_with('…') && text_width(&s, 11.0) <= 60.0, "{s}");
     }
 }

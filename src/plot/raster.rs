@@ -5,8 +5,7 @@ use std::sync::{Arc, OnceLock};
 
 use resvg::{tiny_skia, usvg};
 
-/// DejaVu Sans 2.37 (see assets/fonts/README.md and LICENSE).
-pub(crate) static FONT_DATA: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+use super::font::{FONT_DATA, FONT_FAMILY};
 
 /// The font database: the bundled font and nothing else. Every generic family maps to it.
 fn fontdb() -> Arc<usvg::fontdb::Database> {
@@ -14,7 +13,7 @@ fn fontdb() -> Arc<usvg::fontdb::Database> {
     DB.get_or_init(|| {
         let mut db = usvg::fontdb::Database::new();
         db.load_font_data(FONT_DATA.to_vec());
-        let family = super::svg::FONT_FAMILY;
+        let family = FONT_FAMILY;
         db.set_serif_family(family);
         db.set_sans_serif_family(family);
         db.set_monospace_family(family);
@@ -27,7 +26,7 @@ fn fontdb() -> Arc<usvg::fontdb::Database> {
 
 /// usvg options that resolve text against the bundled font only and never touch the disk.
 fn options() -> usvg::Options<'static> {
-    let mut opt = usvg::Options { font_family: super::svg::FONT_FAMILY.to_string(), fontdb: fontdb(), ..usvg::Options::default() };
+    let mut opt = usvg::Options { font_family: FONT_FAMILY.to_string(), fontdb: fontdb(), ..usvg::Options::default() };
     // No <image> in our charts; refuse external/data images so parsing never reads files.
     opt.image_href_resolver = usvg::ImageHrefResolver { resolve_data: Box::new(|_, _, _| None), resolve_string: Box::new(|_, _| None) };
     opt

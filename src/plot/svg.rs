@@ -4,8 +4,7 @@
 
 use std::fmt::Write as _;
 
-/// The font every chart asks for; `raster` gives resvg exactly this font and no other.
-pub const FONT_FAMILY: &str = "DejaVu Sans";
+use super::font::{clip_chars, FONT_FAMILY, MAX_TEXT_CHARS};
 
 /// Escapes `& < > " '` for use in text content and attribute values.
 pub fn escape(s: &str) -> String {
@@ -180,7 +179,8 @@ impl Svg {
         self.out.push('"');
         self.attrs(attrs);
         self.out.push('>');
-        self.out.push_str(&escape(text));
+        // Callers fit their text to the layout; this cap only keeps a forgotten one cheap.
+        self.out.push_str(&escape(&clip_chars(text, MAX_TEXT_CHARS)));
         self.out.push_str("</text>\n");
     }
 
@@ -210,24 +210,5 @@ impl Svg {
     pub fn finish(mut self) -> String {
         self.out.push_str("</svg>\n");
         self.out
-    }
-}
-
-/// Text width in pixels for `text` set in the bundled DejaVu Sans at `size` px, from the font's
-/// horizontal advances (no kerning: a slight overestimate, which is what layout wants).
-pub fn text_width(text: &str, size: f64) -> f64 {
-    use std::sync::OnceLock;
-    static FACE: OnceLock<Option<ttf_parser::Face<'static>>> = OnceLock::new();
-    let face = FACE.get_or_init(|| ttf_parser::Face::parse(super::raster::FONT_DATA, 0).ok());
-    match face {
-        Some(face) => {
-            let upem = face.units_per_em() as f64;
-            let units: f64 = text
-                .chars()
-                .map(|c| face.glyph_index(c).and_then(|g| face.glyph_hor_advance(g)).map(|a| a as f64).unwrap_or(upem * 0.6))
-                .sum();
-            units / upem * size
-        }
-        None => text.chars().count() as f64 * size * 0.6,
     }
 }

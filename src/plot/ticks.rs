@@ -147,3 +147,34 @@ pub fn ordinal(n: usize) -> String {
     };
     format!("{n}{suffix}")
 }
+
+/// Ticks of a logarithmic axis spanning `10^lo .. 10^hi`, as (decimal log, label): every
+/// decade (every k-th when there are more than `target`), and when the span is under about
+/// two decades, the 2s and 5s too, so that a log axis always has at least two labels.
+pub fn log_ticks(lo: f64, hi: f64, target: usize) -> Vec<(f64, String)> {
+    let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+    if !(lo.is_finite() && hi.is_finite()) || hi - lo > 600.0 {
+        return Vec::new();
+    }
+    let eps = 1e-9;
+    let (first, last) = ((lo - eps).ceil() as i64, (hi + eps).floor() as i64);
+    let decades = (last - first + 1).max(0) as usize;
+    let at = |e: i64, m: f64| (m.log10() + e as f64, compact(m * 10f64.powi(e as i32)));
+    if decades >= 3 {
+        let k = decades.div_ceil(target.max(1)).max(1) as i64;
+        return (first..=last).filter(|e| e.rem_euclid(k) == 0).map(|e| at(e, 1.0)).collect();
+    }
+    for mantissas in [&[1.0, 2.0, 5.0][..], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0][..]] {
+        let ticks: Vec<(f64, String)> = ((lo.floor() as i64)..=(hi.ceil() as i64))
+            .flat_map(|e| mantissas.iter().map(move |&m| at(e, m)))
+            .filter(|(p, _)| *p >= lo - eps && *p <= hi + eps)
+            .collect();
+        if ticks.len() >= 3 {
+            return ticks;
+        }
+    }
+    // Under a factor of two: plain ticks at nice values, placed by their logarithm.
+    let (step, ticks) = nice_ticks(10f64.powf(lo), 10f64.powf(hi), target);
+    let labels = tick_labels(&ticks, step);
+    ticks.iter().zip(labels).filter(|(t, _)| **t > 0.0).map(|(t, l)| (t.log10(), l)).collect()
+}
