@@ -234,7 +234,7 @@ fn plots_are_written_as_svg_and_png() {
         assert!(svg.contains(label), "C_P vs C_T figure shows `{label}`");
     }
     let svg = std::fs::read_to_string(d.path().join("mission_mission_5.svg")).unwrap();
-    assert!(svg.contains("3: dive (5 min)"), "legs are labelled");
+    assert!(svg.contains(">dive</text>") && svg.contains(">300</text>"), "legs are listed, in seconds");
 }
 
 #[test]

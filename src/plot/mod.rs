@@ -79,6 +79,7 @@ mod tests {
             ],
             legend: Legend::BottomLeft,
             annotations: vec![Annotation { x: 5.0, y: 0.0, text: "mid <leg>".into() }],
+            y_log: false,
         }
     }
 
@@ -92,6 +93,7 @@ mod tests {
             .map(|j| Axis {
                 label: format!("column {j} & more"),
                 values: (0..lines).map(|_| if j == 3 { 7.0 } else { rnd() * 10f64.powi(j - 2) }).collect(),
+                scale: Scale::Auto,
             })
             .collect();
         ParallelCoordinates {
@@ -101,6 +103,7 @@ mod tests {
             highlight: (0..lines).step_by(10).collect(),
             highlight_label: "best".into(),
             base_label: format!("all {lines} designs"),
+            ..ParallelCoordinates::default()
         }
     }
 
@@ -119,8 +122,9 @@ mod tests {
         let p = sample_parallel(300);
         let svg = parallel_coordinates_svg(&p, 900, 500);
         raster::parse(&svg).expect("usvg parses the plot");
-        // The constant column (j = 3) maps to 0.5 and prints its value as min and max.
-        assert!(svg.contains(">7</text>"));
+        // The constant column (j = 3) gets no axis: it is listed with its value.
+        assert!(svg.contains("constant in every design: column 3 &amp; more = 7"), "constant column listed");
+        assert_eq!(svg.matches("column 3 &amp; more").count(), 1, "and not drawn as an axis");
         assert!(svg.contains("column 0 &amp; more"));
         // Coordinates carry at most one decimal.
         let pts = svg.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
@@ -349,6 +353,7 @@ mod examples {
             series: vec![Series { label: "ideal rotor, R = 0.3 m".into(), points: pts, width: 2.0, ..Series::default() }],
             legend: Legend::TopRight,
             annotations: vec![],
+            y_log: false,
         };
         write("1_power_loading", &line_chart_svg(&c1, 800, 500));
 
@@ -376,6 +381,7 @@ mod examples {
             ],
             legend: Legend::TopLeft,
             annotations: vec![],
+            y_log: false,
         };
         write("2_cp_vs_ct", &line_chart_svg(&c2, 800, 500));
 
@@ -411,6 +417,7 @@ mod examples {
             series: vec![Series { label: "flight path".into(), points: path, width: 2.0, markers: true, ..Series::default() }],
             legend: Legend::None,
             annotations,
+            y_log: false,
         };
         write("3_mission_profile", &line_chart_svg(&c3, 900, 420));
 
@@ -469,11 +476,12 @@ mod examples {
         let highlight: Vec<usize> = order[..200].to_vec();
         let pc = ParallelCoordinates {
             title: "Design Space: 16 Parameters and Metrics".into(),
-            axes: names.iter().zip(cols).map(|(l, v)| Axis { label: l.to_string(), values: v }).collect(),
+            axes: names.iter().zip(cols).map(|(l, v)| Axis { label: l.to_string(), values: v, scale: Scale::Auto }).collect(),
             lines: n,
             highlight,
             highlight_label: "200 lowest Full-Sim fuel".into(),
             base_label: "all 20,000 designs".into(),
+            ..ParallelCoordinates::default()
         };
         let t = std::time::Instant::now();
         let svg = parallel_coordinates_svg(&pc, 1400, 700);
@@ -486,6 +494,7 @@ mod examples {
             .map(|j| Axis {
                 label: format!("Parameter {}", j + 1),
                 values: (0..n).map(|i| ((i * (j + 3) * 7919) % 10007) as f64 / 10007.0 * (j + 1) as f64).collect(),
+                scale: Scale::Auto,
             })
             .collect();
         let pc = ParallelCoordinates {
@@ -495,6 +504,7 @@ mod examples {
             highlight: (0..200).map(|i| i * 5003).collect(),
             highlight_label: "200 picked".into(),
             base_label: "designs".into(),
+            ..ParallelCoordinates::default()
         };
         write("5_parallel_subsampled", &parallel_coordinates_svg(&pc, 900, 450));
     }

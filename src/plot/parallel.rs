@@ -219,7 +219,7 @@ pub fn parallel_coordinates_svg(p: &ParallelCoordinates, width: u32, height: u32
     let (axes, notes) = drawn_axes(p);
     let sets = sets(p);
     let legend = legend_entries(p, &sets);
-    let header_rows = usize::from(!legend.is_empty()) + notes.len();
+    let header_rows = legend_rows(&legend, w - 16.0).len() + notes.len();
     let l = layout(p, &axes, header_rows, w, h);
 
     // Grid.
@@ -377,6 +377,35 @@ fn decades(a: &Drawn) -> Vec<(f64, String)> {
     (first..=last).step_by(step).map(|e| ((e as f64 - l0) / (l1 - l0), compact(10f64.powi(e as i32)))).collect()
 }
 
+const LEGEND_SAMPLE: f64 = 28.0;
+const LEGEND_GAP: f64 = 7.0;
+const LEGEND_SEP: f64 = 28.0;
+
+fn legend_item_width(text: &str) -> f64 {
+    LEGEND_SAMPLE + LEGEND_GAP + text_width(text, LEGEND_SIZE)
+}
+
+/// The legend entries in rows that fit `avail` pixels, each text cut to fit a row alone.
+fn legend_rows(legend: &[(&'static str, String)], avail: f64) -> Vec<Vec<(&'static str, String)>> {
+    let mut rows: Vec<Vec<(&'static str, String)>> = Vec::new();
+    let mut used = f64::INFINITY;
+    for (color, text) in legend {
+        let text = fit_text(text, LEGEND_SIZE, (avail - LEGEND_SAMPLE - LEGEND_GAP).max(40.0));
+        let w = legend_item_width(&text);
+        match rows.last_mut() {
+            Some(row) if used + LEGEND_SEP + w <= avail => {
+                used += LEGEND_SEP + w;
+                row.push((color, text));
+            }
+            _ => {
+                used = w;
+                rows.push(vec![(color, text)]);
+            }
+        }
+    }
+    rows
+}
+
 /// Legend entries (colour, text) for the sets that have a label.
 fn legend_entries(p: &ParallelCoordinates, sets: &Sets) -> Vec<(&'static str, String)> {
     let mut base_text = p.base_label.clone();
@@ -390,7 +419,7 @@ fn legend_entries(p: &ParallelCoordinates, sets: &Sets) -> Vec<(&'static str, St
         .collect()
 }
 
-fn draw_header(svg: &mut Svg, p: &ParallelCoordinates, legend: &[(&str, String)], notes: &[String], a: &Alphas, l: &Layout) {
+fn draw_header(svg: &mut Svg, p: &ParallelCoordinates, legend: &[(&'static str, String)], notes: &[String], a: &Alphas, l: &Layout) {
     let cx = l.left + l.plot_w / 2.0;
     let avail = svg.width() - 16.0;
     let mut y = 14.0;
@@ -399,24 +428,21 @@ fn draw_header(svg: &mut Svg, p: &ParallelCoordinates, legend: &[(&str, String)]
         svg.text(cx, y + TITLE_SIZE * 0.8, &fit_text(&p.title, TITLE_SIZE, avail), &attrs);
         y += TITLE_SIZE + 10.0;
     }
-    if !legend.is_empty() {
-        let (sample, gap, sep) = (28.0, 7.0, 28.0);
-        let per_item = (avail - sep * (legend.len() - 1) as f64) / legend.len() as f64 - sample - gap;
-        let texts: Vec<String> = legend.iter().map(|(_, t)| fit_text(t, LEGEND_SIZE, per_item.max(40.0))).collect();
-        let item_w: Vec<f64> = texts.iter().map(|t| sample + gap + text_width(t, LEGEND_SIZE)).collect();
-        let total: f64 = item_w.iter().sum::<f64>() + sep * (legend.len() - 1) as f64;
+    for row in legend_rows(legend, avail) {
+        let total: f64 = row.iter().map(|(_, t)| legend_item_width(t)).sum::<f64>() + LEGEND_SEP * (row.len() - 1) as f64;
         let mut x = (cx - total / 2.0).max(8.0);
         let cy = y + LEGEND_SIZE * 0.5 + 2.0;
-        for (i, (color, _)) in legend.iter().enumerate() {
-            let (sw, op) = match *color {
+        for (color, text) in row {
+            let (sw, op) = match color {
                 MUTED_COLOR => (2.0, a.muted.max(0.6)),
                 BASE_COLOR => (2.0, a.base.max(0.5)),
                 _ => (2.5, a.high),
             };
             let attrs = format!("stroke=\"{color}\" stroke-width=\"{}\" stroke-opacity=\"{}\"", num_fine(sw), num_fine(op));
-            svg.line(x, cy, x + sample, cy, &attrs);
-            svg.text(x + sample + gap, cy + LEGEND_SIZE * 0.36, &texts[i], &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""));
-            x += item_w[i] + sep;
+            svg.line(x, cy, x + LEGEND_SAMPLE, cy, &attrs);
+            let at = x + LEGEND_SAMPLE + LEGEND_GAP;
+            svg.text(at, cy + LEGEND_SIZE * 0.36, &text, &format!("font-size=\"{LEGEND_SIZE}\" fill=\"{INK}\""));
+            x += legend_item_width(&text) + LEGEND_SEP;
         }
         y += LEGEND_SIZE + 8.0;
     }
