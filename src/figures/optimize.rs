@@ -140,9 +140,9 @@ pub fn optimize_plot(results: &Path, dir: &Path) -> Result<Drawn, FigureError> {
         x_label: "Evaluation".into(),
         y_label: match (unit.as_str(), y_log) {
             ("" | "1", false) => "Cost".into(),
-            ("" | "1", true) => "Cost (log scale)".into(),
+            ("" | "1", true) => "Cost, log scale".into(),
             (u, false) => format!("Cost ({u})"),
-            (u, true) => format!("Cost ({u}, log scale)"),
+            (u, true) => format!("Cost ({u}), log scale"),
         },
         series,
         legend: Legend::TopRight,
