@@ -65,7 +65,7 @@ fn profile(m: &MissionData) -> Stacked {
         title: distance_title,
         x_label: if km { "Distance over the ground (km)".into() } else { "Distance over the ground (m)".into() },
         y_label: "Altitude (m)".into(),
-        x_range: Some((0.0, (s * scale).max(1e-9))),
+        x_range: Some((0.0, (s * scale).max(1.0 * scale))),
         y_range,
         series: line(by_distance),
         legend: Legend::None,
@@ -76,7 +76,7 @@ fn profile(m: &MissionData) -> Stacked {
         title: "Altitude against time".into(),
         x_label: "Time (s)".into(),
         y_label: "Altitude (m)".into(),
-        x_range: Some((0.0, t.max(1e-9))),
+        x_range: Some((0.0, t.max(1.0))),
         y_range,
         series: line(by_time),
         legend: Legend::None,
@@ -84,8 +84,12 @@ fn profile(m: &MissionData) -> Stacked {
         ..LineChart::default()
     };
     let title = if m.title.is_empty() { format!("Mission profile: {}", m.name) } else { format!("Mission profile: {}", m.title) };
-    let title = format!("{title} ({} legs, {} km, {} s)", m.legs.len(), round2(s / 1000.0), round2(t));
-    Stacked { title, panels: vec![distance, time], panel_height: PANEL_HEIGHT, table: leg_table(m) }
+    let legs = if m.legs.len() == 1 { "1 leg".to_string() } else { format!("{} legs", m.legs.len()) };
+    let length = if km { format!("{} km", round2(s / 1000.0)) } else { format!("{} m", round2(s)) };
+    let title = format!("{title} ({legs}, {length} over the ground, {} s)", round2(t));
+    // A mission that never moves over the ground has nothing to show against distance.
+    let panels = if s > 0.0 { vec![distance, time] } else { vec![time] };
+    Stacked { title, panels, panel_height: PANEL_HEIGHT, table: leg_table(m) }
 }
 
 fn leg_table(m: &MissionData) -> Table {
@@ -110,7 +114,7 @@ fn leg_table(m: &MissionData) -> Table {
         })
         .collect();
     let more = m.legs.len().saturating_sub(MAX_LABELLED_LEGS);
-    let note = if more > 0 { format!("and {more} more legs (legs are numbered on the panels only up to {MAX_LABELLED_LEGS})") } else { String::new() };
+    let note = if more > 0 { format!("and {more} more legs (the panels number the legs of missions of up to {MAX_LABELLED_LEGS} legs)") } else { String::new() };
     Table { header: header.iter().map(|h| h.to_string()).collect(), numeric: vec![true, false, false, true, true, false, true, true, true], rows, note }
 }
 
