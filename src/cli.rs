@@ -758,7 +758,8 @@ fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
             crate::figures::mission_profiles(out, &missions)
         }
         PlotWhat::Sweep { results, out, top, feasible, log } => {
-            let tops: Vec<usize> = if top.is_empty() { vec![200, 2000] } else { top.iter().map(|&t| t.min(usize::MAX as u64) as usize).collect() };
+            let tops: Vec<usize> =
+                if top.is_empty() { vec![200, 2000] } else { top.iter().map(|&t| t.min(usize::MAX as u64) as usize).collect() };
             let opts = crate::figures::SweepOptions { tops, feasible_only: *feasible, log: log.clone() };
             crate::figures::sweep_plots(results, out, &opts)
         }

@@ -156,7 +156,8 @@ fn a_broken_hover_module_gets_rendered_diagnostics() {
     assert!(err.contains("thrust + radius"), "the source line is shown:\n{err}");
     assert!(files(&out).is_empty());
     // A syntax error in the module: rendered too, exit 1.
-    std::fs::write(models.join("thesis/hover_relations.rdaa"), good.replace("power_loading = thrust / power", "power_loading = = 1")).unwrap();
+    std::fs::write(models.join("thesis/hover_relations.rdaa"), good.replace("power_loading = thrust / power", "power_loading = = 1"))
+        .unwrap();
     let o = rdaa_in(d.path(), &["plot", "hover", "--models", "models", "--out", s(&out)]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(stderr(&o).contains("hover_relations.rdaa:34:") && !stderr(&o).contains("Diagnostic {"), "{}", text(&o));
@@ -168,7 +169,9 @@ fn mission_profiles_have_a_time_panel_si_units_and_labels_that_do_not_overlap() 
     let o = rdaa(&["plot", "missions", "studies/thesis.rdaa", "--out", s(d.path())]);
     assert!(o.status.success(), "{}", text(&o));
     let svg = std::fs::read_to_string(d.path().join("mission_full_sim.svg")).unwrap();
-    for want in ["Distance over the ground (km)", "Altitude against time", "Time (s)", "duration (s)", "climb rate (m/s)", "path angle (deg)"] {
+    for want in
+        ["Distance over the ground (km)", "Altitude against time", "Time (s)", "duration (s)", "climb rate (m/s)", "path angle (deg)"]
+    {
         assert!(svg.contains(want), "the profile shows `{want}`");
     }
     assert!(!svg.contains("min)") && !svg.contains("ft/min"), "no minutes or feet in the figure's own text");

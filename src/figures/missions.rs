@@ -93,7 +93,8 @@ fn profile(m: &MissionData) -> Stacked {
 }
 
 fn leg_table(m: &MissionData) -> Table {
-    let header = ["#", "leg", "kind", "duration (s)", "over ground (m)", "altitude (m)", "climb rate (m/s)", "speed (m/s)", "path angle (deg)"];
+    let header =
+        ["#", "leg", "kind", "duration (s)", "over ground (m)", "altitude (m)", "climb rate (m/s)", "speed (m/s)", "path angle (deg)"];
     let rows = m
         .legs
         .iter()
@@ -114,8 +115,17 @@ fn leg_table(m: &MissionData) -> Table {
         })
         .collect();
     let more = m.legs.len().saturating_sub(MAX_LABELLED_LEGS);
-    let note = if more > 0 { format!("and {more} more legs (the panels number the legs of missions of up to {MAX_LABELLED_LEGS} legs)") } else { String::new() };
-    Table { header: header.iter().map(|h| h.to_string()).collect(), numeric: vec![true, false, false, true, true, false, true, true, true], rows, note }
+    let note = if more > 0 {
+        format!("and {more} more legs (the panels number the legs of missions of up to {MAX_LABELLED_LEGS} legs)")
+    } else {
+        String::new()
+    };
+    Table {
+        header: header.iter().map(|h| h.to_string()).collect(),
+        numeric: vec![true, false, false, true, true, false, true, true, true],
+        rows,
+        note,
+    }
 }
 
 /// Four significant digits at most, without trailing zeros (legs are printed to the metre
@@ -124,7 +134,13 @@ fn round2(x: f64) -> String {
     if !x.is_finite() {
         return x.to_string();
     }
-    let digits = if x.abs() >= 1000.0 { 0 } else if x.abs() >= 100.0 { 1 } else { 2 };
+    let digits = if x.abs() >= 1000.0 {
+        0
+    } else if x.abs() >= 100.0 {
+        1
+    } else {
+        2
+    };
     let s = format!("{x:.digits$}");
     let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
     if s == "-0" {

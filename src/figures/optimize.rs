@@ -30,7 +30,9 @@ fn read_trace(path: &Path) -> Result<Vec<Evaluation>, FigureError> {
     if cols.iter().all(|c| c.is_empty()) {
         return Err(FigureError::Io(format!("{} is empty", path.display())));
     }
-    let col = |name: &str| cols.iter().position(|c| c == name).ok_or_else(|| FigureError::Io(format!("{} has no `{name}` column", path.display())));
+    let col = |name: &str| {
+        cols.iter().position(|c| c == name).ok_or_else(|| FigureError::Io(format!("{} has no `{name}` column", path.display())))
+    };
     let (si, ci, fi) = (col("search")?, col("cost")?, col("feasible")?);
     let mut rows = Vec::new();
     for (row, r) in reader.into_records().enumerate() {
@@ -104,7 +106,8 @@ pub fn optimize_plot(results: &Path, dir: &Path) -> Result<Drawn, FigureError> {
         .unwrap_or_default();
     // The name goes into a file name: keep it to letters, digits, `_`, `-` and `.`.
     let name = manifest.as_ref().and_then(|m| m["sweep"].as_str().map(String::from)).unwrap_or_else(|| "optimize".into());
-    let name: String = plot::clip_chars(&name, 80).chars().map(|c| if c.is_alphanumeric() || "_-.".contains(c) { c } else { '_' }).collect();
+    let name: String =
+        plot::clip_chars(&name, 80).chars().map(|c| if c.is_alphanumeric() || "_-.".contains(c) { c } else { '_' }).collect();
     let starts = |feasible: bool| -> Vec<(f64, f64)> {
         rows.iter().enumerate().filter(|(_, r)| r.search == 0 && r.feasible == feasible).map(|(i, r)| (i as f64, r.cost)).collect()
     };
@@ -123,7 +126,11 @@ pub fn optimize_plot(results: &Path, dir: &Path) -> Result<Drawn, FigureError> {
     let label = format!("feasible starting designs ({})", good.len());
     series.push(Series { style: Style::Points, color: Some(plot::PALETTE[0].into()), ..Series::new(label, good) });
     for (k, s) in curves {
-        series.push(Series { width: 2.0, color: Some(plot::PALETTE[1 + (k - 1) % (plot::PALETTE.len() - 2)].into()), ..Series::new(format!("search {k}"), s) });
+        series.push(Series {
+            width: 2.0,
+            color: Some(plot::PALETTE[1 + (k - 1) % (plot::PALETTE.len() - 2)].into()),
+            ..Series::new(format!("search {k}"), s)
+        });
     }
     let mut warnings = Vec::new();
     if unplottable > 0 {

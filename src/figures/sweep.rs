@@ -37,6 +37,9 @@ struct Points {
     torn: bool,
 }
 
+/// A row of points.csv: (row number, axis values, cost, feasible).
+type Row = (u64, Vec<f64>, f64, bool);
+
 fn io_error(path: &Path, e: &std::io::Error) -> FigureError {
     FigureError::Io(format!("cannot read {}: {}", path.display(), loader::io_reason(e)))
 }
@@ -94,8 +97,8 @@ impl Points {
         FigureError::Io(format!("{}{line}: {what}", self.path.display()))
     }
 
-    /// Every whole row in order: (row number, axis values, cost, feasible).
-    fn rows(&self) -> Result<impl Iterator<Item = Result<(u64, Vec<f64>, f64, bool), FigureError>> + '_, FigureError> {
+    /// Every whole row in order.
+    fn rows(&self) -> Result<impl Iterator<Item = Result<Row, FigureError>> + '_, FigureError> {
         let reader = self.reader()?;
         let num = |r: &csv::StringRecord, i: usize| r.get(i).and_then(|x| x.trim().parse::<f64>().ok()).unwrap_or(f64::NAN);
         Ok(reader.into_records().enumerate().map(move |(row, r)| {
@@ -106,9 +109,20 @@ impl Points {
     }
 }
 
-#[derive(PartialEq, PartialOrd, Clone, Copy)]
+/// A cost ordered by `total_cmp`, for the heap of the cheapest rows.
+#[derive(Clone, Copy)]
 struct OrdF(f64);
+impl PartialEq for OrdF {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o).is_eq()
+    }
+}
 impl Eq for OrdF {}
+impl PartialOrd for OrdF {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
 impl Ord for OrdF {
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&o.0)
@@ -261,7 +275,11 @@ pub fn sweep_plots(results: &Path, dir: &Path, opts: &SweepOptions) -> Result<Dr
         (figure.title, figure.highlight_label) = match shown {
             0 => ("Normalised parallel coordinates: no feasible design to highlight".into(), String::new()),
             n if n < top => (
-                format!("Normalised parallel coordinates: all {} feasible designs (of the {} asked for)", group(n as u64), group(top as u64)),
+                format!(
+                    "Normalised parallel coordinates: all {} feasible designs (of the {} asked for)",
+                    group(n as u64),
+                    group(top as u64)
+                ),
                 format!("all {} feasible designs", group(n as u64)),
             ),
             n => (

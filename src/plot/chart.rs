@@ -1,7 +1,7 @@
 //! Line charts (x-y plots of one or more series) as SVG.
 
-use super::font::{fit_text, text_width, LABEL_SIZE, LEGEND_SIZE, TICK_SIZE, TITLE_SIZE};
 use super::clip::clipped_runs;
+use super::font::{fit_text, text_width, LABEL_SIZE, LEGEND_SIZE, TICK_SIZE, TITLE_SIZE};
 use super::labels::{nearest_on, Placer};
 use super::svg::{escape, Svg};
 use super::ticks::{log_ticks, nice_ticks, tick_labels};
@@ -204,7 +204,15 @@ impl Frame {
 
 /// The series' points with y as drawn: its decimal log on a log axis (NaN where y <= 0).
 fn drawn_points(c: &LineChart) -> Vec<Vec<(f64, f64)>> {
-    let ty = |y: f64| if !c.y_log { y } else if y > 0.0 { y.log10() } else { f64::NAN };
+    let ty = |y: f64| {
+        if !c.y_log {
+            y
+        } else if y > 0.0 {
+            y.log10()
+        } else {
+            f64::NAN
+        }
+    };
     c.series.iter().map(|s| s.points.iter().map(|&(x, y)| (x, ty(y))).collect()).collect()
 }
 
@@ -361,7 +369,15 @@ fn draw_titles(svg: &mut Svg, c: &LineChart, f: &Frame) {
 /// halo; a label that had to move away from its point gets a thin leader line to it.
 fn draw_annotations(svg: &mut Svg, c: &LineChart, f: &Frame, placer: &mut Placer) {
     let (x0, x1, y0, y1) = f.bounds();
-    let ty = |y: f64| if !c.y_log { y } else if y > 0.0 { y.log10() } else { f64::NAN };
+    let ty = |y: f64| {
+        if !c.y_log {
+            y
+        } else if y > 0.0 {
+            y.log10()
+        } else {
+            f64::NAN
+        }
+    };
     let visible: Vec<(f64, f64, String)> = c
         .annotations
         .iter()

@@ -98,7 +98,6 @@ pub(crate) fn clipped_runs(points: &[(f64, f64)], b: (f64, f64, f64, f64)) -> Ve
     runs
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

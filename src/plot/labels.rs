@@ -49,7 +49,8 @@ impl Placer {
             let cy = anchor.1 + dy * (r + h / 2.0);
             (cx - w / 2.0, cy - h / 2.0, cx + w / 2.0, cy + h / 2.0)
         };
-        let found = RINGS.iter().flat_map(|&r| DIRECTIONS.iter().map(move |&d| (d, r))).map(|(d, r)| boxed(d, r)).find(|&b| self.is_free(b));
+        let found =
+            RINGS.iter().flat_map(|&r| DIRECTIONS.iter().map(move |&d| (d, r))).map(|(d, r)| boxed(d, r)).find(|&b| self.is_free(b));
         let b = found.unwrap_or_else(|| {
             let b = boxed((0.0, -1.0), RINGS[0]);
             let dx = (self.bounds.0 - b.0).max(0.0) - (b.2 - self.bounds.2).max(0.0);

@@ -22,16 +22,16 @@
 
 mod chart;
 mod clip;
-mod labels;
 mod font;
+mod labels;
 mod parallel;
 mod raster;
 mod stack;
 mod svg;
 mod ticks;
 
-pub use font::{clip_chars, fit_text, text_width, FONT_FAMILY, MAX_TEXT_CHARS};
 pub use chart::{line_chart_svg, Annotation, Legend, LineChart, Series, Style, PALETTE};
+pub use font::{clip_chars, fit_text, text_width, FONT_FAMILY, MAX_TEXT_CHARS};
 pub use parallel::{parallel_coordinates_svg, Axis, ParallelCoordinates, Scale, AUTO_LOG_RATIO, MAX_BASE_LINES};
 pub use raster::svg_to_png;
 pub use stack::{stacked_svg, Stacked, Table};

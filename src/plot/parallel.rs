@@ -282,9 +282,11 @@ fn draw_records(svg: &mut Svg, p: &ParallelCoordinates, axes: &[Drawn], l: &Layo
         1.2
     };
     let mut runs = Vec::new();
-    for (rows, color, width, alpha) in
-        [(&sets.muted, MUTED_COLOR, muted_w, alphas.muted), (&sets.base, BASE_COLOR, base_w, alphas.base), (&sets.high, HIGHLIGHT_COLOR, high_w, alphas.high)]
-    {
+    for (rows, color, width, alpha) in [
+        (&sets.muted, MUTED_COLOR, muted_w, alphas.muted),
+        (&sets.base, BASE_COLOR, base_w, alphas.base),
+        (&sets.high, HIGHLIGHT_COLOR, high_w, alphas.high),
+    ] {
         if rows.is_empty() {
             continue;
         }

@@ -69,7 +69,9 @@ fn table_layout(t: &Table, avail: f64) -> (Vec<(f64, f64)>, f64) {
     let total = |ws: &[f64]| ws.iter().sum::<f64>() + GAP * (n.saturating_sub(1)) as f64;
     let over = total(&widths) - avail;
     if over > 0.0 {
-        if let Some((j, _)) = widths.iter().enumerate().filter(|(j, _)| !t.numeric.get(*j).copied().unwrap_or(false)).max_by(|a, b| a.1.total_cmp(b.1)) {
+        if let Some((j, _)) =
+            widths.iter().enumerate().filter(|(j, _)| !t.numeric.get(*j).copied().unwrap_or(false)).max_by(|a, b| a.1.total_cmp(b.1))
+        {
             widths[j] = (widths[j] - over).max(40.0);
         }
     }
