@@ -184,6 +184,34 @@ mod tests {
     }
 
     #[test]
+    fn log_ticks_are_decades_or_mantissas() {
+        let t = log_ticks(-2.0, 4.0, 8);
+        let labels: Vec<&str> = t.iter().map(|x| x.1.as_str()).collect();
+        assert_eq!(labels, ["0.01", "0.1", "1", "10", "100", "1000", "10000"]);
+        assert!(t.iter().all(|(p, l)| (10f64.powf(*p) - l.parse::<f64>().unwrap()).abs() < 1e-9 * 10f64.powf(*p)));
+        // Ten decades, at most about `target` ticks.
+        assert!(log_ticks(-2.0, 8.0, 5).len() <= 6);
+        // Under two decades: the 2s and 5s too; under a factor of two: plain nice ticks.
+        assert_eq!(log_ticks(0.0, 1.0, 6).iter().map(|x| x.1.as_str()).collect::<Vec<_>>(), ["1", "2", "5", "10"]);
+        for (lo, hi) in [(0.65, 0.8), (0.0, 0.2), (-3.1, -2.9)] {
+            let t = log_ticks(lo, hi, 5);
+            assert!(t.len() >= 2, "{lo}..{hi}: {t:?}");
+            assert!(t.windows(2).all(|w| w[0].0 < w[1].0) && t.iter().all(|x| x.0 >= lo - 1e-9 && x.0 <= hi + 1e-9), "{t:?}");
+        }
+    }
+
+    #[test]
+    fn a_log_axis_keeps_every_positive_point_inside() {
+        let pts: Vec<(f64, f64)> = (0..14).map(|i| (i as f64, 10f64.powf(i as f64 * 4.0 / 13.0))).collect();
+        let chart =
+            LineChart { y_log: true, series: vec![Series { style: Style::Points, ..Series::new("c", pts) }], ..LineChart::default() };
+        let svg = line_chart_svg(&chart, 500, 400);
+        raster::parse(&svg).unwrap();
+        assert_eq!(svg.matches("<circle").count(), 14 + 1, "14 dots and the legend's");
+        assert!(svg.contains(">10000</text>") && svg.contains(">1</text>"), "decade labels");
+    }
+
+    #[test]
     fn nan_and_inf_are_skipped() {
         let chart = LineChart {
             series: vec![Series::new("gappy", vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 4.0), (f64::INFINITY, 5.0), (5.0, 6.0)])],
