@@ -252,6 +252,10 @@ fn a_sweep_without_a_feasible_design_says_so() {
         assert!(svg.contains("no feasible design"), "{f} says there is no feasible design");
         assert!(!svg.contains("0 lowest cost"), "{f}");
     }
+    let o = rdaa(&["plot", "sweep", s(&res), "--out", s(&out), "--feasible"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let svg = std::fs::read_to_string(out.join("sweep_parallel.svg")).unwrap();
+    assert!(svg.contains("no feasible design (--feasible leaves out all 6 designs)") && !svg.contains("all 0 feasible"), "--feasible");
 }
 
 #[test]

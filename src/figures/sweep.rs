@@ -339,7 +339,9 @@ fn axis_labels(p: &Points, units: &[String]) -> Vec<String> {
 /// is left out.
 fn legend(s: &Survey, opts: &SweepOptions, expected: Option<u64>, every: u64) -> (String, String, String) {
     let n = group(s.drawn);
-    let (base, muted) = if opts.feasible_only {
+    let (base, muted) = if opts.feasible_only && s.feasible == 0 {
+        (String::new(), format!("no feasible design (--feasible leaves out all {} designs)", group(s.rows)))
+    } else if opts.feasible_only {
         (format!("all {n} feasible designs"), String::new())
     } else if s.feasible == 0 {
         (String::new(), format!("infeasible: all {n} designs (no feasible design)"))
