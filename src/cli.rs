@@ -233,8 +233,8 @@ pub enum PlotWhat {
         out: PathBuf,
         /// Also draw a figure with the N lowest-cost feasible designs highlighted (N >= 1;
         /// repeatable; default 200 and 2000).
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-        top: Vec<u64>,
+        #[arg(long, value_name = "N", value_parser = top_count)]
+        top: Vec<usize>,
         /// Draw only feasible designs (infeasible ones are otherwise drawn in grey, under
         /// the feasible ones).
         #[arg(long)]
@@ -251,6 +251,15 @@ pub enum PlotWhat {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+}
+
+/// `--top N` of `plot sweep`: a whole number of at least 1 (0 would name the main figure).
+fn top_count(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1: the figure without a highlight is always drawn, as sweep_parallel".into()),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("`{s}` is not a whole number")),
+    }
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
@@ -758,8 +767,7 @@ fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
             crate::figures::mission_profiles(out, &missions)
         }
         PlotWhat::Sweep { results, out, top, feasible, log } => {
-            let tops: Vec<usize> =
-                if top.is_empty() { vec![200, 2000] } else { top.iter().map(|&t| t.min(usize::MAX as u64) as usize).collect() };
+            let tops: Vec<usize> = if top.is_empty() { vec![200, 2000] } else { top.clone() };
             let opts = crate::figures::SweepOptions { tops, feasible_only: *feasible, log: log.clone() };
             crate::figures::sweep_plots(results, out, &opts)
         }
