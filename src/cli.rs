@@ -13,16 +13,6 @@ use crate::error::{count, Error};
 pub use crate::error::{EXIT_IO, EXIT_OK, EXIT_STUDY};
 use crate::loader::{self, SearchPath, World};
 
-/// Writes to standard output; a closed pipe (`rdaa models | head`) ends the program
-/// quietly with success. (For the handlers that still return exit codes; the others use
-/// [`say`], which returns the closed pipe as an error.)
-fn emit(s: &str) {
-    if let Err(e) = say(s) {
-        eprint!("{}", e.report());
-        std::process::exit(e.exit_code() as i32);
-    }
-}
-
 /// Writes to standard output; a closed pipe is [`Error::StdoutClosed`].
 fn say(s: &str) -> Result<(), Error> {
     let mut o = std::io::stdout().lock();
@@ -33,10 +23,6 @@ fn say(s: &str) -> Result<(), Error> {
             Error::Io(format!("cannot write to standard output: {e}"))
         }
     })
-}
-
-macro_rules! outln {
-    ($($t:tt)*) => { emit(&format!("{}\n", format_args!($($t)*))) };
 }
 
 #[derive(Parser, Debug)]
@@ -244,13 +230,18 @@ pub enum PlotWhat {
         results: PathBuf,
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
-        /// Highlight the N lowest-cost feasible designs (repeatable; default 200 and 2000).
-        #[arg(long, value_name = "N")]
+        /// Also draw a figure with the N lowest-cost feasible designs highlighted (N >= 1;
+        /// repeatable; default 200 and 2000).
+        #[arg(long, value_name = "N", value_parser = top_count)]
         top: Vec<usize>,
-        /// Draw only feasible designs (outliers such as fuel blow-ups then stop squashing
-        /// the axes).
+        /// Draw only feasible designs (infeasible ones are otherwise drawn in grey, under
+        /// the feasible ones).
         #[arg(long)]
         feasible: bool,
+        /// Draw column COL on a log axis (repeatable). A positive column spanning more than
+        /// three decades gets one anyway.
+        #[arg(long, value_name = "COL")]
+        log: Vec<String>,
     },
     /// Convergence of an `rdaa optimize` run: starting designs and each search's best cost.
     Optimize {
@@ -259,6 +250,15 @@ pub enum PlotWhat {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+}
+
+/// `--top N` of `plot sweep`: a whole number of at least 1 (0 would name the main figure).
+fn top_count(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1: the figure without a highlight is always drawn, as sweep_parallel".into()),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("`{s}` is not a whole number")),
+    }
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
@@ -310,15 +310,6 @@ fn parse_threads(s: &str) -> Result<usize, String> {
     Ok(n)
 }
 
-/// The handlers that print their own errors return an exit code; it is passed on as is.
-fn legacy(code: u8) -> Result<(), Error> {
-    if code == EXIT_OK {
-        Ok(())
-    } else {
-        Err(Error::Reported(code))
-    }
-}
-
 /// This process's command line, for the lock file of an output folder.
 fn command_line() -> String {
     std::iter::once("rdaa".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ")
@@ -344,7 +335,7 @@ fn dispatch(cli: &Cli) -> Result<(), Error> {
         }
         Command::Plot { what } => {
             let _lock = crate::output::lock_folder(plot_out(what), &command_line())?;
-            legacy(cmd_plot(&cli.global, what))
+            cmd_plot(&cli.global, what)
         }
     }
 }
@@ -353,13 +344,6 @@ fn dispatch(cli: &Cli) -> Result<(), Error> {
 fn plot_out(what: &PlotWhat) -> &Path {
     match what {
         PlotWhat::Hover { out } | PlotWhat::Missions { out, .. } | PlotWhat::Sweep { out, .. } | PlotWhat::Optimize { out, .. } => out,
-    }
-}
-
-fn print_diags(world: &World, diags: &[Diagnostic]) {
-    if !diags.is_empty() {
-        let mut e = std::io::stderr().lock();
-        let _ = e.write_all(diag::render(&world.sources, diags).as_bytes());
     }
 }
 
@@ -745,7 +729,7 @@ fn cmd_merge(out: &Path, shards: &[PathBuf], rank: Option<usize>, force: bool) -
     ))
 }
 
-fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
+fn cmd_plot(g: &Global, what: &PlotWhat) -> Result<(), Error> {
     let res = match what {
         PlotWhat::Hover { out } => {
             let search = SearchPath::new(&g.models, None);
@@ -753,41 +737,38 @@ fn cmd_plot(g: &Global, what: &PlotWhat) -> u8 {
         }
         PlotWhat::Missions { file, out } => {
             let search = SearchPath::new(&g.models, Some(file));
-            let (world, diags) = loader::load(file, &search);
-            if world.root_file.is_none() || diags.iter().any(|d| d.severity == diag::Severity::Error) {
-                print_diags(&world, &diags);
-                return if world.root_file.is_none() { EXIT_IO } else { EXIT_STUDY };
+            let (world, mut diags) = loader::load(file, &search);
+            if world.root_file.is_none() {
+                check_result(&world, &diags)?;
             }
-            let mut ds = Vec::new();
-            let missions: Vec<_> =
-                world.missions.iter().filter_map(|m| crate::check::mission::derive(&m.item, &mut ds, &mut Vec::new())).collect();
-            if !ds.is_empty() {
-                print_diags(&world, &ds);
-                return EXIT_STUDY;
+            // The missions as every plan sees them: checked once with the rest of the file.
+            let mut cx = crate::check::Context::new(&world);
+            diags.extend(cx.finish_diags());
+            check_result(&world, &diags)?;
+            if cx.missions.is_empty() {
+                return Err(Error::study(format!("{} defines or imports no mission", file.display())));
             }
-            if missions.is_empty() {
-                eprintln!("error: {} defines or imports no mission", file.display());
-                return EXIT_STUDY;
-            }
-            crate::figures::mission_profiles(out, &missions)
+            crate::figures::mission_profiles(out, &cx.missions)
         }
-        PlotWhat::Sweep { results, out, top, feasible } => {
-            let tops: Vec<usize> =
-                if top.is_empty() { vec![0, 200, 2000] } else { std::iter::once(0).chain(top.iter().copied()).collect() };
-            crate::figures::sweep_plots(results, out, &tops, *feasible)
+        PlotWhat::Sweep { results, out, top, feasible, log } => {
+            let tops: Vec<usize> = if top.is_empty() { vec![200, 2000] } else { top.clone() };
+            let opts = crate::figures::SweepOptions { tops, feasible_only: *feasible, log: log.clone() };
+            crate::figures::sweep_plots(results, out, &opts)
         }
         PlotWhat::Optimize { results, out } => crate::figures::optimize_plot(results, out),
     };
     match res {
-        Ok(paths) => {
-            for p in paths {
-                outln!("wrote {}", p.display());
+        Ok(drawn) => {
+            for w in &drawn.warnings {
+                eprintln!("warning: {w}");
             }
-            EXIT_OK
+            for p in drawn.paths {
+                say(&format!("wrote {}\n", p.display()))?;
+            }
+            Ok(())
         }
-        Err(msg) => {
-            eprintln!("error: {msg}");
-            EXIT_IO
-        }
+        Err(crate::figures::FigureError::Study(rendered)) => Err(Error::Study { rendered, message: None }),
+        Err(e) if e.exit_code() == EXIT_STUDY => Err(Error::study(e.message())),
+        Err(e) => Err(Error::Io(e.message().to_string())),
     }
 }

@@ -28,9 +28,6 @@ pub enum Error {
     /// Standard output was closed (`rdaa ... | head`): stop quietly, as any well-behaved
     /// command-line tool does (exit 0).
     StdoutClosed,
-    /// A handler that prints its own messages and returns an exit code (`models`, `plot`):
-    /// nothing more to print.
-    Reported(u8),
 }
 
 impl Error {
@@ -45,7 +42,6 @@ impl Error {
             Error::Unreadable { .. } | Error::Usage(_) | Error::Io(_) | Error::Internal(_) => EXIT_IO,
             Error::Interrupted(_) => EXIT_INTERRUPTED,
             Error::StdoutClosed => EXIT_OK,
-            Error::Reported(code) => *code,
         }
     }
 
@@ -64,7 +60,7 @@ impl Error {
             Error::Usage(m) | Error::Io(m) => format!("error: {m}\n"),
             Error::Internal(m) => format!("error: internal error: {m}\n"),
             Error::Interrupted(m) => format!("{m}\n"),
-            Error::StdoutClosed | Error::Reported(_) => String::new(),
+            Error::StdoutClosed => String::new(),
         }
     }
 }

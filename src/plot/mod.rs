@@ -21,16 +21,22 @@
 //! ```
 
 mod chart;
+mod clip;
+mod font;
+mod labels;
 mod parallel;
 mod raster;
+mod stack;
 mod svg;
 mod ticks;
 
 pub use chart::{line_chart_svg, Annotation, Legend, LineChart, Series, Style, PALETTE};
-pub use parallel::{parallel_coordinates_svg, Axis, ParallelCoordinates, MAX_BASE_LINES};
+pub use font::{clip_chars, fit_text, text_width, FONT_FAMILY, MAX_TEXT_CHARS};
+pub use parallel::{parallel_coordinates_svg, Axis, ParallelCoordinates, Scale, AUTO_LOG_RATIO, MAX_BASE_LINES};
 pub use raster::svg_to_png;
+pub use stack::{stacked_svg, Stacked, Table};
 pub use svg::escape as escape_xml;
-pub use ticks::{nice_step, nice_ticks, tick_labels};
+pub use ticks::{compact, group_thousands, log_ticks, nice_step, nice_ticks, ordinal, tick_labels};
 
 #[cfg(test)]
 mod tests {
@@ -73,6 +79,7 @@ mod tests {
             ],
             legend: Legend::BottomLeft,
             annotations: vec![Annotation { x: 5.0, y: 0.0, text: "mid <leg>".into() }],
+            y_log: false,
         }
     }
 
@@ -86,6 +93,7 @@ mod tests {
             .map(|j| Axis {
                 label: format!("column {j} & more"),
                 values: (0..lines).map(|_| if j == 3 { 7.0 } else { rnd() * 10f64.powi(j - 2) }).collect(),
+                scale: Scale::Auto,
             })
             .collect();
         ParallelCoordinates {
@@ -95,6 +103,7 @@ mod tests {
             highlight: (0..lines).step_by(10).collect(),
             highlight_label: "best".into(),
             base_label: format!("all {lines} designs"),
+            ..ParallelCoordinates::default()
         }
     }
 
@@ -113,8 +122,9 @@ mod tests {
         let p = sample_parallel(300);
         let svg = parallel_coordinates_svg(&p, 900, 500);
         raster::parse(&svg).expect("usvg parses the plot");
-        // The constant column (j = 3) maps to 0.5 and prints its value as min and max.
-        assert!(svg.contains(">7</text>"));
+        // The constant column (j = 3) gets no axis: it is listed with its value.
+        assert!(svg.contains("constant in every design: column 3 &amp; more = 7"), "constant column listed");
+        assert_eq!(svg.matches("column 3 &amp; more").count(), 1, "and not drawn as an axis");
         assert!(svg.contains("column 0 &amp; more"));
         // Coordinates carry at most one decimal.
         let pts = svg.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
@@ -171,6 +181,34 @@ mod tests {
         assert_eq!(ticks::ordinal(10), "10th");
         assert_eq!(ticks::ordinal(21), "21st");
         assert_eq!(ticks::ordinal(12), "12th");
+    }
+
+    #[test]
+    fn log_ticks_are_decades_or_mantissas() {
+        let t = log_ticks(-2.0, 4.0, 8);
+        let labels: Vec<&str> = t.iter().map(|x| x.1.as_str()).collect();
+        assert_eq!(labels, ["0.01", "0.1", "1", "10", "100", "1000", "10000"]);
+        assert!(t.iter().all(|(p, l)| (10f64.powf(*p) - l.parse::<f64>().unwrap()).abs() < 1e-9 * 10f64.powf(*p)));
+        // Ten decades, at most about `target` ticks.
+        assert!(log_ticks(-2.0, 8.0, 5).len() <= 6);
+        // Under two decades: the 2s and 5s too; under a factor of two: plain nice ticks.
+        assert_eq!(log_ticks(0.0, 1.0, 6).iter().map(|x| x.1.as_str()).collect::<Vec<_>>(), ["1", "2", "5", "10"]);
+        for (lo, hi) in [(0.65, 0.8), (0.0, 0.2), (-3.1, -2.9)] {
+            let t = log_ticks(lo, hi, 5);
+            assert!(t.len() >= 2, "{lo}..{hi}: {t:?}");
+            assert!(t.windows(2).all(|w| w[0].0 < w[1].0) && t.iter().all(|x| x.0 >= lo - 1e-9 && x.0 <= hi + 1e-9), "{t:?}");
+        }
+    }
+
+    #[test]
+    fn a_log_axis_keeps_every_positive_point_inside() {
+        let pts: Vec<(f64, f64)> = (0..14).map(|i| (i as f64, 10f64.powf(i as f64 * 4.0 / 13.0))).collect();
+        let chart =
+            LineChart { y_log: true, series: vec![Series { style: Style::Points, ..Series::new("c", pts) }], ..LineChart::default() };
+        let svg = line_chart_svg(&chart, 500, 400);
+        raster::parse(&svg).unwrap();
+        assert_eq!(svg.matches("<circle").count(), 14 + 1, "14 dots and the legend's");
+        assert!(svg.contains(">10000</text>") && svg.contains(">1</text>"), "decade labels");
     }
 
     #[test]
@@ -343,6 +381,7 @@ mod examples {
             series: vec![Series { label: "ideal rotor, R = 0.3 m".into(), points: pts, width: 2.0, ..Series::default() }],
             legend: Legend::TopRight,
             annotations: vec![],
+            y_log: false,
         };
         write("1_power_loading", &line_chart_svg(&c1, 800, 500));
 
@@ -370,6 +409,7 @@ mod examples {
             ],
             legend: Legend::TopLeft,
             annotations: vec![],
+            y_log: false,
         };
         write("2_cp_vs_ct", &line_chart_svg(&c2, 800, 500));
 
@@ -405,6 +445,7 @@ mod examples {
             series: vec![Series { label: "flight path".into(), points: path, width: 2.0, markers: true, ..Series::default() }],
             legend: Legend::None,
             annotations,
+            y_log: false,
         };
         write("3_mission_profile", &line_chart_svg(&c3, 900, 420));
 
@@ -463,11 +504,12 @@ mod examples {
         let highlight: Vec<usize> = order[..200].to_vec();
         let pc = ParallelCoordinates {
             title: "Design Space: 16 Parameters and Metrics".into(),
-            axes: names.iter().zip(cols).map(|(l, v)| Axis { label: l.to_string(), values: v }).collect(),
+            axes: names.iter().zip(cols).map(|(l, v)| Axis { label: l.to_string(), values: v, scale: Scale::Auto }).collect(),
             lines: n,
             highlight,
             highlight_label: "200 lowest Full-Sim fuel".into(),
             base_label: "all 20,000 designs".into(),
+            ..ParallelCoordinates::default()
         };
         let t = std::time::Instant::now();
         let svg = parallel_coordinates_svg(&pc, 1400, 700);
@@ -480,6 +522,7 @@ mod examples {
             .map(|j| Axis {
                 label: format!("Parameter {}", j + 1),
                 values: (0..n).map(|i| ((i * (j + 3) * 7919) % 10007) as f64 / 10007.0 * (j + 1) as f64).collect(),
+                scale: Scale::Auto,
             })
             .collect();
         let pc = ParallelCoordinates {
@@ -489,6 +532,7 @@ mod examples {
             highlight: (0..200).map(|i| i * 5003).collect(),
             highlight_label: "200 picked".into(),
             base_label: "designs".into(),
+            ..ParallelCoordinates::default()
         };
         write("5_parallel_subsampled", &parallel_coordinates_svg(&pc, 900, 450));
     }
