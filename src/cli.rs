@@ -513,7 +513,7 @@ fn cmd_models(g: &Global, prefix: Option<&str>) -> Result<(), Error> {
         out.push_str(&format!("  {}\n", r.describe()));
     }
     out.push('\n');
-    let ids: Vec<String> = search.all_ids().into_iter().filter(|id| prefix.map_or(true, |p| id.starts_with(p))).collect();
+    let ids: Vec<String> = search.all_ids().into_iter().filter(|id| prefix.is_none_or(|p| id.starts_with(p))).collect();
     let (world, mut diags) = loader::load_modules(&ids, &search);
     // Every module checked on its own (what a study using it would find first).
     diags.extend(crate::check::Context::new(&world).finish_diags());

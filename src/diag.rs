@@ -258,7 +258,7 @@ fn snippet(sources: &Sources, span: Span, label: Option<&str>, mark: char, out: 
     let _ = writeln!(out, "{:gutter$} |", "");
     let _ = writeln!(out, "{line:>gutter$} | {prefix}{shown}");
     let pad = " ".repeat(col - first + prefix.len());
-    let marks: String = std::iter::repeat(mark).take(width.min(200)).collect();
+    let marks: String = std::iter::repeat_n(mark, width.min(200)).collect();
     match label {
         Some(l) => {
             let _ = writeln!(out, "{:gutter$} | {pad}{marks} {l}", "");

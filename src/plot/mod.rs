@@ -129,7 +129,7 @@ mod tests {
         // Coordinates carry at most one decimal.
         let pts = svg.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
         for n in pts.split([' ', ',']) {
-            assert!(n.split('.').nth(1).map_or(true, |d| d.len() == 1), "{n}");
+            assert!(n.split('.').nth(1).is_none_or(|d| d.len() == 1), "{n}");
         }
     }
 

@@ -102,9 +102,13 @@ pub fn erroneous_legs(n: usize) -> String {
     s
 }
 
-/// Every generator, by name, for the bench.
+/// A generator of an input with `n` items.
 #[allow(dead_code)] // used by benches/check.rs, not by every includer
-pub const ALL: &[(&str, fn(usize) -> String, usize)] = &[
+pub type Generator = fn(usize) -> String;
+
+/// Every generator, by name, with the size the bench checks.
+#[allow(dead_code)]
+pub const ALL: &[(&str, Generator, usize)] = &[
     ("extends chain", extends_chain, 4_000),
     ("geometry parameters", many_parameters, 50_000),
     ("one-line geometries", many_geometries, 40_000),
