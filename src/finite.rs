@@ -8,7 +8,7 @@ use std::collections::{HashMap, HashSet};
 use crate::check::{Program, Study};
 use crate::diag::{Diagnostic, Span};
 use crate::exec::{steps_of, CaseResult};
-use crate::output::fmt_f64;
+use crate::numfmt::shortest;
 use crate::syntax::ast::Reduction;
 use crate::vm;
 
@@ -67,12 +67,12 @@ fn diagnose(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize, 
     let mut d = Diagnostic::error("E0480", format!("output `{}` is not finite in case {what}", o.name));
     let place = |span: Option<Span>| span.unwrap_or(o.span);
     d = match origin {
-        Origin::Constant { span, value } => d.at(span).label(format!("this is {} for every case of the program", fmt_f64(value))),
+        Origin::Constant { span, value } => d.at(span).label(format!("this is {} for every case of the program", shortest(value))),
         Origin::Op { at, value, operands } => {
-            let shown: Vec<String> = operands.iter().map(|v| fmt_f64(*v)).collect();
+            let shown: Vec<String> = operands.iter().map(|v| shortest(*v)).collect();
             d.at(place(p.op_spans[at.0][at.1])).label(format!(
                 "this is {} {when}, from the finite value{} {}",
-                fmt_f64(value),
+                shortest(value),
                 plural(shown.len()),
                 shown.join(", ")
             ))
@@ -80,7 +80,7 @@ fn diagnose(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize, 
         Origin::Integration { state, value } => {
             let s = &p.states[state];
             let rate_span = s.rate.and_then(|r| writer(p, r)).and_then(|at| p.op_spans[at.0][at.1]);
-            d.at(place(rate_span)).label(format!("integrating this rate takes state `{}` to {} {when}", s.name, fmt_f64(value)))
+            d.at(place(rate_span)).label(format!("integrating this rate takes state `{}` to {} {when}", s.name, shortest(value)))
         }
         Origin::Reduction => d.at(o.span).label(format!("the {} of finite values overflows", reduction_name(o.reduction))),
     };

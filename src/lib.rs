@@ -16,6 +16,7 @@ pub mod exec;
 pub mod figures;
 pub mod finite;
 pub mod loader;
+pub mod numfmt;
 pub mod output;
 pub mod plot;
 pub mod sweep;

@@ -28,7 +28,7 @@ impl Cell {
         match self {
             Cell::Text(s) => s.clone(),
             Cell::Int(i) => i.to_string(),
-            Cell::Num(x) => fmt_f64(*x),
+            Cell::Num(x) => crate::numfmt::shortest(*x),
         }
     }
     fn json(&self) -> serde_json::Value {
@@ -37,21 +37,6 @@ impl Cell {
             Cell::Int(i) => serde_json::Value::from(*i),
             Cell::Num(x) => serde_json::Number::from_f64(*x).map(serde_json::Value::Number).unwrap_or(serde_json::Value::Null),
         }
-    }
-}
-
-/// Shortest representation that reads back to the same bits.
-pub fn fmt_f64(x: f64) -> String {
-    if x.is_nan() {
-        "NaN".into()
-    } else if x.is_infinite() {
-        if x > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        }
-    } else {
-        format!("{x:?}")
     }
 }
 
@@ -461,30 +446,23 @@ pub fn summary(study: &Study, results: &[CaseResult]) -> String {
             for l in 0..max_legs {
                 out.push_str(&format!("{:<7}", l + 1));
                 for i in &idx {
-                    let cell = results[*i].legs.get(l).map(|v| sci(display(v[oi], o.scale, o.offset))).unwrap_or_else(|| "-".into());
+                    let cell = results[*i]
+                        .legs
+                        .get(l)
+                        .map(|v| crate::numfmt::five_figures(display(v[oi], o.scale, o.offset)))
+                        .unwrap_or_else(|| "-".into());
                     out.push_str(&format!("{cell:>w$}"));
                 }
                 out.push('\n');
             }
             out.push_str(&format!("{:<7}", "mission"));
             for i in &idx {
-                out.push_str(&format!("{:>w$}", sci(display(results[*i].mission[oi], o.scale, o.offset))));
+                out.push_str(&format!("{:>w$}", crate::numfmt::five_figures(display(results[*i].mission[oi], o.scale, o.offset))));
             }
             out.push('\n');
         }
     }
     out
-}
-
-/// Five significant figures, as the thesis prints.
-pub fn sci(x: f64) -> String {
-    if x == 0.0 {
-        "0".into()
-    } else if x.is_finite() {
-        crate::thesis::sci(x, 4)
-    } else {
-        fmt_f64(x)
-    }
 }
 
 #[cfg(test)]

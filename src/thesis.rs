@@ -7,6 +7,7 @@
 //! match. Both files (`data/thesis/`, with their source) ship inside the binary so
 //! `rdaa compare` works anywhere.
 
+use crate::numfmt::matlab_e;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -120,26 +121,18 @@ impl Report {
     }
 }
 
-/// Formats like MATLAB's `%.{d}e`: two-digit exponent with sign (`2.1504e-08`).
-pub fn sci(x: f64, decimals: usize) -> String {
-    let s = format!("{:.*e}", decimals, x);
-    let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
-    let e: i32 = e.parse().unwrap_or(0);
-    format!("{m}e{}{:02}", if e < 0 { '-' } else { '+' }, e.abs())
-}
-
 /// Our value in the printed style of `printed`.
 pub fn format_like(x: f64, printed: &str) -> String {
     if !x.is_finite() {
-        return crate::output::fmt_f64(x);
+        return crate::numfmt::shortest(x);
     }
     let p = printed.trim();
     if p == "0" {
-        return if x == 0.0 { "0".into() } else { sci(x, 4) };
+        return if x == 0.0 { "0".into() } else { matlab_e(x, 4) };
     }
     if let Some((m, _)) = p.split_once(['e', 'E']) {
         let d = m.split_once('.').map(|(_, f)| f.len()).unwrap_or(0);
-        let ours = sci(x, d);
+        let ours = matlab_e(x, d);
         // The thesis writes exponents like `e-08`; a misprint like `e10` is compared by value.
         return ours;
     }
@@ -414,9 +407,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn matlab_style_exponents() {
-        assert_eq!(sci(2.1504e-8, 4), "2.1504e-08");
-        assert_eq!(sci(5.1009e10, 4), "5.1009e+10");
+    fn values_in_the_printed_style() {
         assert_eq!(format_like(3.74274, "3.7467"), "3.7427");
         assert_eq!(format_like(0.0, "0"), "0");
     }

@@ -1,5 +1,7 @@
 //! "Nice" axis ticks (steps of 1, 2 or 5 times a power of ten) and compact number labels.
 
+use crate::numfmt::{fix_neg_zero, trim_zeros, trimmed_e};
+
 /// The nice step (1, 2 or 5 × 10^k) giving at most about `target` intervals over `span`.
 pub fn nice_step(span: f64, target: usize) -> f64 {
     let target = target.max(1) as f64;
@@ -59,44 +61,13 @@ pub fn tick_labels(values: &[f64], step: f64) -> Vec<String> {
             if scientific {
                 let e = q.abs().log10().floor() as i32;
                 let d = (e - e_step).clamp(0, 6) as usize;
-                sci(q, e, d)
+                trimmed_e(q, e, d)
             } else {
                 let d = (-e_step).max(0) as usize;
                 trim_zeros(format!("{q:.d$}"))
             }
         })
         .collect()
-}
-
-/// `v` as mantissa e exponent with `d` mantissa decimals, trailing zeros trimmed.
-fn sci(v: f64, e: i32, d: usize) -> String {
-    let mut e = e;
-    let mut m = v / 10f64.powi(e);
-    // Rounding may carry the mantissa to 10 (9.99 → "10.0"): renormalise.
-    let rounded: f64 = format!("{m:.d$}").parse().unwrap_or(m);
-    if rounded.abs() >= 10.0 {
-        e += 1;
-        m = v / 10f64.powi(e);
-    }
-    let ms = trim_zeros(format!("{m:.d$}"));
-    format!("{ms}e{e}")
-}
-
-fn trim_zeros(s: String) -> String {
-    if s.contains('.') {
-        let t = s.trim_end_matches('0').trim_end_matches('.');
-        fix_neg_zero(t.to_string())
-    } else {
-        fix_neg_zero(s)
-    }
-}
-
-fn fix_neg_zero(s: String) -> String {
-    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
-        s[1..].to_string()
-    } else {
-        s
-    }
 }
 
 /// A short label for one arbitrary value (axis minima/maxima): about 4 significant digits,
@@ -114,7 +85,7 @@ pub fn compact(v: f64) -> String {
     let a = v.abs();
     if !(1e-3..1e5).contains(&a) {
         let e = a.log10().floor() as i32;
-        return sci(v, e, 2);
+        return trimmed_e(v, e, 2);
     }
     if a >= 1000.0 {
         return fix_neg_zero(format!("{v:.0}"));

@@ -1,7 +1,7 @@
 //! The rows of `points.csv` (and of `optimize`'s `trace.csv` and `optimum.csv`, which share
 //! its columns), written through the one CSV dialect of [`crate::output::csv_writer`].
 //!
-//! The numbers are shortest round-trip `f64` ([`crate::output::fmt_f64`]), so the bytes are
+//! The numbers are shortest round-trip `f64` ([`crate::numfmt::shortest`]), so the bytes are
 //! a pure function of the values: threads, shards and `--resume` give the same file.
 
 use std::io::Write;
@@ -44,9 +44,9 @@ pub fn write_row<W: Write>(w: &mut csv::Writer<W>, p: &SweepPlan, lead: &[String
         w.write_field(f)?;
     }
     for v in &r.values {
-        w.write_field(crate::output::fmt_f64(*v))?;
+        w.write_field(crate::numfmt::shortest(*v))?;
     }
-    w.write_field(crate::output::fmt_f64(r.cost))?;
+    w.write_field(crate::numfmt::shortest(r.cost))?;
     w.write_field(if r.violated.is_empty() { "1" } else { "0" })?;
     let names: Vec<&str> = r.violated.iter().map(|i| p.constraints[*i].0.as_str()).collect();
     w.write_field(names.join(";"))?;
