@@ -1,6 +1,7 @@
 //! Front end: source text to syntax tree.
 
 pub mod ast;
+mod lower;
 mod parse;
 
 use std::borrow::Cow;
