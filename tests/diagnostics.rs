@@ -387,8 +387,9 @@ const UNREACHABLE: &[(&str, &str)] = &[
     ),
     (
         "E0005",
-        "pest's call limit (20,000,000): the grammar backtracks linearly, so only multi-megabyte input reaches it \
-         (a valid item followed by a 5 MB comment, which issue 8 lists as a defect); too large for a fixture",
+        "pest's call limit, which grows with the input (20,000,000 + 200 per token + 8 per byte): the grammar \
+         backtracks linearly, so no input under the 8 MiB size limit is known to reach it; a guard against a \
+         grammar change that would backtrack without bound",
     ),
     ("E0601", "sweep levels are checked with no names in scope and constants fold, so a level is always a constant"),
     ("E0606", "the grammar requires a mission after `over`, and a sweep without `run` is E0605"),
