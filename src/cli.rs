@@ -563,7 +563,10 @@ fn cmd_units() -> Result<(), Error> {
     let mut out = crate::units::listing();
     out.push_str("\nprefixes: Y Z E P T G M k h da d c m µ (or u) n p f\nfunctions: ");
     out.push_str(&crate::check::expr::builtin_names().join(", "));
-    out.push('\n');
+    out.push_str("\nconstants (a local definition of the same name hides them):\n");
+    for (name, value, dim, meaning) in crate::check::expr::CONSTANTS {
+        out.push_str(&format!("  {name:<4} = {value} {}  {meaning}\n", crate::check::si_label(&crate::check::mission::dim3(*dim))));
+    }
     say(&out)
 }
 

@@ -437,8 +437,8 @@ impl Builder {
             if let Some(v) = scope.locals.get(&first.name) {
                 return Some(*v);
             }
-            if first.name == "pi" || first.name == "π" {
-                return Some(Val::constant(Ty::Num(Dim::NONE), std::f64::consts::PI));
+            if let Some(&(_, value, [m, kg, s], _)) = CONSTANTS.iter().find(|c| c.0 == first.name) {
+                return Some(Val::constant(Ty::Num(crate::check::mission::dim3([m, kg, s])), value));
             }
             let mut d = Diagnostic::error("E0310", format!("unknown name `{}`", first.name)).at(span).label("not defined here");
             let cands: Vec<&String> = scope.locals.keys().collect();
@@ -810,6 +810,14 @@ pub fn closest<'a>(name: &str, cands: impl Iterator<Item = &'a String>) -> Optio
     let limit = if name.chars().count() <= 3 { 1 } else { 2 };
     cands.map(|c| (units::edit_distance(name, c), c)).filter(|(d, _)| *d <= limit).min().map(|(_, c)| c.clone())
 }
+
+/// Named constants every expression may read unless a local definition hides them: (name,
+/// value in SI, dimension as exponents of m, kg and s, meaning). Listed by `rdaa units`.
+pub static CONSTANTS: &[(&str, f64, [i32; 3], &str)] = &[
+    ("pi", std::f64::consts::PI, [0, 0, 0], "the ratio of a circle's circumference to its diameter"),
+    ("π", std::f64::consts::PI, [0, 0, 0], "the same as pi"),
+    ("g0", 9.80665, [1, 0, -2], "standard acceleration of gravity, 9.80665 m/s^2 (exact, CGPM 1901)"),
+];
 
 #[derive(Clone, Copy)]
 enum DimRule {
