@@ -221,6 +221,8 @@ pub struct World {
     pub pipelines: Vec<Sourced<ast::Pipeline>>,
     pub studies: Vec<Sourced<ast::Study>>,
     pub sweeps: Vec<Sourced<ast::Sweep>>,
+    /// Functions defined outside a model: callable from every expression.
+    pub functions: Vec<Sourced<ast::Function>>,
     /// The file the user named.
     pub root_file: Option<FileId>,
     /// Every module id a `use` named, loaded or not: a stage of a module that failed to load
@@ -234,6 +236,7 @@ struct Index {
     missions: HashMap<String, usize>,
     atmospheres: HashMap<String, usize>,
     pipelines: HashMap<String, usize>,
+    functions: HashMap<String, usize>,
     studies: HashMap<String, usize>,
     sweeps: HashMap<String, usize>,
 }
@@ -244,6 +247,9 @@ impl World {
     }
     pub fn mission(&self, name: &str) -> Option<&Sourced<ast::Mission>> {
         self.index.missions.get(name).map(|&i| &self.missions[i])
+    }
+    pub fn function(&self, name: &str) -> Option<&Sourced<ast::Function>> {
+        self.index.functions.get(name).map(|&i| &self.functions[i])
     }
     pub fn pipeline(&self, name: &str) -> Option<&Sourced<ast::Pipeline>> {
         self.index.pipelines.get(name).map(|&i| &self.pipelines[i])
@@ -496,6 +502,9 @@ impl<'a> Loader<'a> {
             ast::Item::Study(x) => {
                 push_unique(&mut self.world.studies, &mut self.world.index.studies, x, |x| &x.name, "study", fid, &mut self.errors)
             }
+            ast::Item::Function(x) => {
+                push_unique(&mut self.world.functions, &mut self.world.index.functions, x, |x| &x.name, "function", fid, &mut self.errors)
+            }
         }
     }
 
@@ -627,7 +636,7 @@ fn push_unique<T>(
                 .at(n.span)
                 .label("second definition")
                 .note(name(&prev.item).span, "first definition")
-                .hint("names of geometries, missions, atmospheres, pipelines, studies and sweeps must be unique across all imported files"),
+                .hint("names of functions, geometries, missions, atmospheres, pipelines, studies and sweeps must be unique across all imported files"),
         );
         return;
     }

@@ -55,6 +55,8 @@ pub struct Context<'w> {
     pub atmospheres: Arc<Vec<Atmosphere>>,
     /// Atmosphere name -> index, the names `isa.density(h)` calls may use.
     pub atmosphere_names: HashMap<String, usize>,
+    /// The functions defined outside models, callable from every expression.
+    functions: HashMap<String, Arc<ast::Function>>,
     /// The missions that checked, in declaration order.
     pub missions: Vec<MissionData>,
     /// Mission name -> index in `missions`; `None` for one whose errors were reported.
@@ -72,6 +74,7 @@ impl<'w> Context<'w> {
             world,
             atmospheres: Arc::new(Vec::new()),
             atmosphere_names: world.atmospheres.iter().enumerate().map(|(i, a)| (a.item.name.name.clone(), i)).collect(),
+            functions: world.functions.iter().map(|f| (f.item.name.name.clone(), Arc::new(f.item.clone()))).collect(),
             missions: Vec::new(),
             mission_index: HashMap::new(),
             diags: Vec::new(),
@@ -79,8 +82,14 @@ impl<'w> Context<'w> {
             departure_spans: HashSet::new(),
         };
         cx.atmospheres = Arc::new(load_atmospheres(world, &mut cx.diags));
+        for f in &world.functions {
+            let mut b = cx.builder();
+            b.check_function(&f.item);
+            cx.absorb(b.diags, b.departures);
+        }
         for m in world.models.values() {
-            let b = model::check_alone(&m.item, cx.atmospheres.as_ref().clone());
+            let mut b = cx.builder();
+            model::check_alone(&m.item, &mut b);
             cx.absorb(b.diags, b.departures);
         }
         for m in &world.missions {
@@ -112,9 +121,11 @@ impl<'w> Context<'w> {
         cx
     }
 
-    /// A fresh expression compiler that knows the world's atmospheres.
+    /// A fresh expression compiler that knows the world's atmospheres and functions.
     pub fn builder(&self) -> expr::Builder {
-        expr::Builder::new(self.atmospheres.as_ref().clone())
+        let mut b = expr::Builder::new(self.atmospheres.as_ref().clone());
+        b.functions = self.functions.clone();
+        b
     }
 
     /// The scope of geometry parameters: atmospheres only.

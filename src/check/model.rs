@@ -3,7 +3,6 @@
 
 use std::collections::{HashMap, HashSet};
 
-use crate::atmosphere::Atmosphere;
 use crate::check::expr::{fits, plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{self, Expr, ModelMember};
@@ -58,8 +57,10 @@ pub fn inline(
         ok: true,
     };
     m.check_bindings(bindings, &inputs);
+    let outer = m.local_functions();
     for member in &model.members {
         let name = match member {
+            ModelMember::Function(_) => None,
             ModelMember::Input { name, unit, default } => m.input(name, unit, default.as_ref()).map(|v| (name, v)),
             ModelMember::Output { name, unit } => {
                 m.output(name, unit);
@@ -70,7 +71,7 @@ pub fn inline(
         };
         match (name, member) {
             (Some((name, v)), _) => m.define(name, v),
-            (None, ModelMember::Output { .. }) => {}
+            (None, ModelMember::Output { .. } | ModelMember::Function(_)) => {}
             // A definition that failed poisons its name, so its uses add no follow-on errors.
             (None, ModelMember::Input { name, .. } | ModelMember::Let { name, .. } | ModelMember::Assign { name, .. }) => {
                 m.ok = false;
@@ -81,6 +82,7 @@ pub fn inline(
         }
     }
     m.unassigned_outputs();
+    m.b.functions = outer;
     m.ok.then_some(m.outputs)
 }
 
@@ -104,6 +106,26 @@ struct Inliner<'a, 'm> {
 }
 
 impl<'a, 'm> Inliner<'a, 'm> {
+    /// Makes the model's own functions callable (hiding world functions of the same name)
+    /// and returns the functions as they were, to restore after the model.
+    fn local_functions(&mut self) -> HashMap<String, std::sync::Arc<ast::Function>> {
+        let outer = self.b.functions.clone();
+        let mut local: HashMap<&str, Span> = HashMap::new();
+        for member in &self.model.members {
+            let ModelMember::Function(f) = member else { continue };
+            if let Some(first) = local.insert(f.name.name.as_str(), f.name.span) {
+                self.b.error(
+                    Diagnostic::error("E0421", format!("`{}` is defined twice in model `{}`", f.name.name, self.model.id.name))
+                        .at(f.name.span)
+                        .note(first, "first defined here"),
+                );
+                continue;
+            }
+            self.b.functions.insert(f.name.name.clone(), std::sync::Arc::new(f.clone()));
+        }
+        outer
+    }
+
     fn check_bindings(&mut self, bindings: &'a [(ast::Ident, Val)], inputs: &[&str]) {
         let model = &self.model.id.name;
         for binding @ (name, _) in bindings {
@@ -273,8 +295,7 @@ impl<'a, 'm> Inliner<'a, 'm> {
 
 /// Checks a model on its own, with every input an unknown per-step value; the builder keeps
 /// the diagnostics and departures.
-pub fn check_alone(model: &ast::Model, atmospheres: Vec<Atmosphere>) -> Builder {
-    let mut b = Builder::new(atmospheres);
+pub fn check_alone(model: &ast::Model, b: &mut Builder) {
     let mut binds = Vec::new();
     for m in &model.members {
         if let ModelMember::Input { name, unit, default: None } = m {
@@ -284,6 +305,18 @@ pub fn check_alone(model: &ast::Model, atmospheres: Vec<Atmosphere>) -> Builder 
             }
         }
     }
-    inline(&mut b, model, &binds, model.id.span, &HashMap::new());
-    b
+    inline(b, model, &binds, model.id.span, &HashMap::new());
+    // The model's own functions, each on its own (with the others callable).
+    let outer = b.functions.clone();
+    for member in &model.members {
+        if let ModelMember::Function(f) = member {
+            b.functions.entry(f.name.name.clone()).or_insert_with(|| std::sync::Arc::new(f.clone()));
+        }
+    }
+    for member in &model.members {
+        if let ModelMember::Function(f) = member {
+            b.check_function(f);
+        }
+    }
+    b.functions = outer;
 }

@@ -24,6 +24,7 @@ pub struct File {
 pub enum Item {
     Use(Ident),
     Import(Str),
+    Function(Function),
     Model(Model),
     Geometry(Geometry),
     Mission(Mission),
@@ -43,12 +44,38 @@ pub struct Model {
     pub span: Span,
 }
 
+/// `fn name(a: UNIT, ...): UNIT = expression`: pure, dimension-checked, inlined at each call.
+#[derive(Clone, Debug)]
+pub struct Function {
+    pub name: Ident,
+    pub params: Vec<(Ident, UnitExpr)>,
+    pub ret: UnitExpr,
+    pub body: Expr,
+    pub span: Span,
+}
+
 #[derive(Clone, Debug)]
 pub enum ModelMember {
-    Input { name: Ident, unit: UnitExpr, default: Option<Expr> },
-    Output { name: Ident, unit: UnitExpr },
-    Let { name: Ident, unit: Option<UnitExpr>, value: Expr },
-    Assign { name: Ident, value: Expr },
+    /// A function local to the model.
+    Function(Function),
+    Input {
+        name: Ident,
+        unit: UnitExpr,
+        default: Option<Expr>,
+    },
+    Output {
+        name: Ident,
+        unit: UnitExpr,
+    },
+    Let {
+        name: Ident,
+        unit: Option<UnitExpr>,
+        value: Expr,
+    },
+    Assign {
+        name: Ident,
+        value: Expr,
+    },
 }
 
 #[derive(Clone, Debug)]

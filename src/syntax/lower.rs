@@ -42,6 +42,7 @@ impl Lower {
         let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
         Some(match rule {
             Rule::use_item => Item::Use(self.ident(it.next()?)),
+            Rule::function_item => Item::Function(self.function(it, span)?),
             Rule::import_item => Item::Import(self.string(it.next()?)),
             Rule::model_item => {
                 let id = self.ident(it.next()?);
@@ -207,8 +208,35 @@ impl Lower {
         Some(sw)
     }
 
+    fn function<'a>(&mut self, mut it: impl Iterator<Item = P<'a>>, span: Span) -> Option<Function> {
+        let name = self.ident(it.next()?);
+        let mut params = Vec::new();
+        let mut ret = None;
+        let mut body = None;
+        for x in it {
+            match x.as_rule() {
+                Rule::fn_param => {
+                    let mut pi = x.into_inner();
+                    let n = self.ident(pi.next()?);
+                    params.push((n, self.unit_expr(pi.next()?)));
+                }
+                Rule::unit_expr => ret = Some(self.unit_expr(x)),
+                _ => body = Some(self.expr(x)),
+            }
+        }
+        Some(Function { name, params, ret: ret?, body: body?, span })
+    }
+
     fn model_member(&mut self, p: P) -> ModelMember {
         let rule = p.as_rule();
+        if rule == Rule::function_item {
+            let span = self.span(&p);
+            let it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
+            if let Some(f) = self.function(it, span) {
+                return ModelMember::Function(f);
+            }
+            unreachable!("the grammar gives a function its name, unit and body")
+        }
         let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
         let name = self.ident(it.next().unwrap());
         match rule {
@@ -648,6 +676,7 @@ fn is_kw(r: Rule) -> bool {
         r,
         use_kw
             | import_kw
+            | fn_kw
             | model_kw
             | in_kw
             | out_kw

@@ -258,8 +258,10 @@ fn rule_name(r: &Rule) -> Option<&'static str> {
     Some(match r {
         EOI => "end of file",
         item | use_item | import_item | model_item | geometry_item | mission_item | atmosphere_item | pipeline_item | study_item => {
-            "an item (`use`, `import`, `model`, `geometry`, `mission`, `atmosphere`, `pipeline` or `study`)"
+            "an item (`use`, `import`, `fn`, `model`, `geometry`, `mission`, `atmosphere`, `pipeline` or `study`)"
         }
+        function_item | fn_kw => "`fn`",
+        fn_param => "a parameter `name: unit`",
         use_kw => "`use`",
         import_kw => "`import`",
         model_kw => "`model`",
@@ -442,7 +444,7 @@ fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>, detail: Opt
             names.dedup();
             let expected = one_of(&names);
             let word = word_at(text, start);
-            let item_kw = ["model", "geometry", "mission", "atmosphere", "pipeline", "study", "sweep", "use", "import"];
+            let item_kw = ["model", "geometry", "mission", "atmosphere", "pipeline", "study", "sweep", "use", "import", "fn"];
             let hint = if item_kw.contains(&word) && e.line_col != pest::error::LineColLocation::Pos((1, 1)) {
                 Some(format!("a new `{word}` starts here: is a closing `}}` or `)` missing before it?"))
             } else if positives.contains(&Rule::ident) && found.starts_with('`') && is_keyword(word) {
