@@ -86,3 +86,18 @@ fn every_erroneous_leg_is_reported_where_it_is() {
         assert_eq!((line, col), (k * 503 + 3 + j, 3), "diagnostic {i}");
     }
 }
+
+/// A function that calls another twice, 40 deep, would inline 2^40 copies: it is refused
+/// (E0342) after a bounded number of inlined calls instead of running for ever.
+#[test]
+fn exponentially_expanding_functions_are_refused() {
+    let mut text = String::from("fn f0(x: m): m = x + 1 m\n");
+    for k in 1..40 {
+        text.push_str(&format!("fn f{k}(x: m): m = f{}(x) + f{}(x)\n", k - 1, k - 1));
+    }
+    text.push_str("geometry g { a = f39(1 m) }\n");
+    let (world, c) = check(&text);
+    assert!(c.diags.iter().all(|d| d.code == "E0342"), "{}", rdaa::diag::render(&world.sources, &c.diags[..3]));
+    assert!(c.diags.iter().any(|d| d.message.contains("inlined calls")));
+    assert!(c.diags.len() < 200, "{} diagnostics", c.diags.len());
+}

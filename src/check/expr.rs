@@ -148,10 +148,15 @@ pub struct Builder {
     pub functions: HashMap<String, Arc<ast::Function>>,
     /// The functions being inlined, innermost last: a call of one of them is a recursion.
     calls: Vec<String>,
+    /// Calls inlined so far into this builder's code.
+    inlined: usize,
 }
 
 /// How deep user functions may call each other (each call is inlined).
 const MAX_CALL_DEPTH: usize = 32;
+/// How many calls one program may inline: a function that calls another twice, 30 deep,
+/// would otherwise expand to a billion copies.
+const MAX_INLINED_CALLS: usize = 10_000;
 
 impl Default for Builder {
     fn default() -> Self {
@@ -177,6 +182,7 @@ impl Builder {
             nonfinite_consts: Vec::new(),
             functions: HashMap::new(),
             calls: Vec::new(),
+            inlined: 0,
         }
     }
 
@@ -781,6 +787,16 @@ impl Builder {
                     .at(span)
                     .note(f.name.span, "defined here")
                     .hint("functions are inlined where they are called, so they cannot recurse; write the iteration out, or use a state"),
+            );
+            return None;
+        }
+        self.inlined += 1;
+        if self.inlined > MAX_INLINED_CALLS {
+            self.error(
+                Diagnostic::error("E0342", format!("the functions called here expand to more than {MAX_INLINED_CALLS} inlined calls"))
+                    .at(span)
+                    .note(f.name.span, format!("`{name}` is defined here"))
+                    .hint("each call is inlined: a function that calls another several times, many levels deep, grows exponentially"),
             );
             return None;
         }
