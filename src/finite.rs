@@ -3,7 +3,7 @@
 //! an infinity or a NaN (a division by zero, the square root of a negative number, an
 //! overflow), found by running the case again op by op.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 
 use crate::check::{Program, Study};
 use crate::diag::{Diagnostic, Span};
@@ -42,6 +42,7 @@ pub fn check(study: &Study, results: &[CaseResult]) -> Vec<Diagnostic> {
 type At = (usize, usize);
 
 /// What the trace found: the op that went non-finite, or an Euler update that overflowed.
+#[derive(Clone)]
 enum Origin {
     /// A constant folded when the study was checked.
     Constant {
@@ -62,8 +63,7 @@ enum Origin {
 
 fn diagnose(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize, what: &str) -> Diagnostic {
     let o = &p.outputs[output];
-    let cone = cone(p, output);
-    let (origin, when) = trace(p, m, dt, &cone);
+    let (origin, when) = trace(p, m, dt, output);
     let mut d = Diagnostic::error("E0480", format!("output `{}` is not finite in case {what}", o.name));
     let place = |span: Option<Span>| span.unwrap_or(o.span);
     d = match origin {
@@ -112,62 +112,55 @@ fn writer(p: &Program, slot: u32) -> Option<At> {
     (0..3).find_map(|k| p.lane_code[k].ops().iter().position(|op| vm::writes(op).contains(&slot)).map(|i| (k, i)))
 }
 
-/// Every slot the output depends on: through ops, and from a state to its rate and initial
-/// value.
-fn cone(p: &Program, output: usize) -> HashSet<u32> {
-    let mut writers: HashMap<u32, At> = HashMap::new();
-    for k in 0..3 {
-        for (i, op) in p.lane_code[k].ops().iter().enumerate() {
-            for w in vm::writes(op) {
-                writers.entry(w).or_insert((k, i));
-            }
-        }
-    }
-    let state_of: HashMap<u32, usize> = p.states.iter().enumerate().map(|(i, s)| (s.slot, i)).collect();
-    let o = &p.outputs[output];
-    let mut todo = vec![o.state.map_or(o.slot, |si| p.states[si].slot)];
-    let mut seen = HashSet::new();
-    while let Some(s) = todo.pop() {
-        if !seen.insert(s) {
-            continue;
-        }
-        if let Some(&(k, i)) = writers.get(&s) {
-            todo.extend(vm::reads(&p.lane_code[k].ops()[i]));
-        }
-        if let Some(&si) = state_of.get(&s) {
-            todo.push(p.states[si].init);
-            todo.extend(p.states[si].rate);
-        }
-    }
-    seen
-}
-
-/// Runs the case op by op until a value of the cone goes non-finite from finite operands.
-/// Returns the origin and when it happened ("at leg 2 (climb), step 3").
-fn trace(p: &Program, m: &crate::check::MissionData, dt: f64, cone: &HashSet<u32>) -> (Origin, String) {
+/// Runs the case op by op, remembering for every non-finite value where it came from: an op
+/// that made it from finite operands, a constant folded to it, or an Euler update that
+/// overflowed. A value that a select discards takes its origin with it, so an `if` that
+/// guards a division is not blamed. Stops when the output's value (its per-step slot, or its
+/// state) goes non-finite, and returns that value's origin and when it happened.
+fn trace(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize) -> (Origin, String) {
     let atm = p.atmospheres.as_slice();
+    let o = &p.outputs[output];
+    let target = o.state.map_or(o.slot, |si| p.states[si].slot) as usize;
     let mut slots = p.init.clone();
-    if let Some(&(slot, span)) = p.nonfinite_consts.iter().find(|(s, _)| cone.contains(s)) {
-        return (Origin::Constant { span, value: slots[slot as usize] }, String::new());
+    let mut origin: Vec<Option<std::rc::Rc<Origin>>> = vec![None; slots.len()];
+    for &(slot, span) in &p.nonfinite_consts {
+        origin[slot as usize] = Some(std::rc::Rc::new(Origin::Constant { span, value: slots[slot as usize] }));
     }
-    let run = |k: usize, slots: &mut Vec<f64>| -> Option<Origin> {
-        for (i, op) in p.lane_code[k].ops().iter().enumerate() {
-            let v = vm::eval(op, slots, atm)?;
-            let operands: Vec<f64> = vm::reads(op).iter().map(|r| slots[*r as usize]).collect();
-            let d = op.dst();
-            slots[d as usize] = v;
-            if !v.is_finite() && cone.contains(&d) && operands.iter().all(|x| x.is_finite()) {
-                return Some(Origin::Op { at: (k, i), value: v, operands });
-            }
+    let found = |origin: &[Option<std::rc::Rc<Origin>>], slots: &[f64]| -> Option<Origin> {
+        if slots[target].is_finite() {
+            return None;
         }
-        None
+        origin[target].as_deref().cloned()
     };
-    if let Some(o) = run(0, &mut slots) {
-        return (o, "for this design".into());
-    }
+    let run = |k: usize, slots: &mut Vec<f64>, origin: &mut Vec<Option<std::rc::Rc<Origin>>>| {
+        for (i, op) in p.lane_code[k].ops().iter().enumerate() {
+            let Some(v) = vm::eval(op, slots, atm) else { continue };
+            let d = op.dst() as usize;
+            origin[d] = if v.is_finite() {
+                None
+            } else {
+                let reads = vm::reads(op);
+                match reads.iter().find(|r| !slots[**r as usize].is_finite()) {
+                    Some(r) => origin[*r as usize].clone(),
+                    None => Some(std::rc::Rc::new(Origin::Op {
+                        at: (k, i),
+                        value: v,
+                        operands: reads.iter().map(|r| slots[*r as usize]).collect(),
+                    })),
+                }
+            };
+            slots[d] = v;
+        }
+    };
+    run(0, &mut slots, &mut origin);
     for s in &p.states {
         slots[s.slot as usize] = slots[s.init as usize];
+        origin[s.slot as usize] = origin[s.init as usize].clone();
     }
+    if let Some(x) = found(&origin, &slots) {
+        return (x, "for this design".into());
+    }
+    let mut incr = vec![0.0; p.states.len()];
     for leg in &m.legs {
         let when = |step: Option<u64>| match step {
             None => format!("in leg {} ({})", leg.index, leg.kind.name()),
@@ -176,27 +169,31 @@ fn trace(p: &Program, m: &crate::check::MissionData, dt: f64, cone: &HashSet<u32
         for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
             slots[*slot as usize] = v;
         }
-        if let Some(o) = run(1, &mut slots) {
-            return (o, when(None));
+        run(1, &mut slots, &mut origin);
+        if let Some(x) = found(&origin, &slots) {
+            return (x, when(None));
         }
         let (n, last_dt) = steps_of(leg.duration, dt);
         for k in 0..n {
             let h = if k + 1 == n { last_dt } else { dt };
-            if let Some(o) = run(2, &mut slots) {
-                return (o, when(Some(k)));
+            run(2, &mut slots, &mut origin);
+            if let Some(x) = found(&origin, &slots) {
+                return (x, when(Some(k)));
             }
-            let incr: Vec<f64> = p
-                .states
-                .iter()
-                .map(|s| s.rate.map_or(0.0, |r| if s.negate { -(slots[r as usize] * h) } else { slots[r as usize] * h }))
-                .collect();
             for (si, s) in p.states.iter().enumerate() {
-                let old = slots[s.slot as usize];
+                incr[si] = s.rate.map_or(0.0, |r| if s.negate { -(slots[r as usize] * h) } else { slots[r as usize] * h });
+            }
+            for (si, s) in p.states.iter().enumerate() {
+                let (slot, old) = (s.slot as usize, slots[s.slot as usize]);
                 let new = old + incr[si];
-                slots[s.slot as usize] = new;
-                if !new.is_finite() && old.is_finite() && cone.contains(&s.slot) {
-                    return (Origin::Integration { state: si, value: new }, when(Some(k)));
+                slots[slot] = new;
+                if !new.is_finite() && old.is_finite() {
+                    let from_rate = s.rate.and_then(|r| origin[r as usize].clone());
+                    origin[slot] = Some(from_rate.unwrap_or_else(|| std::rc::Rc::new(Origin::Integration { state: si, value: new })));
                 }
+            }
+            if let Some(x) = found(&origin, &slots) {
+                return (x, when(Some(k)));
             }
         }
     }
