@@ -101,3 +101,20 @@ fn exponentially_expanding_functions_are_refused() {
     assert!(c.diags.iter().any(|d| d.message.contains("inlined calls")));
     assert!(c.diags.len() < 200, "{} diagnostics", c.diags.len());
 }
+
+/// A long `extends` chain that ends in an unknown geometry, and one long cycle: each is
+/// reported once (E0410 at the unknown parent, E0411 from the cycle's first member), and
+/// each chain is walked once, not once per member.
+#[test]
+fn a_long_broken_chain_and_a_long_cycle_are_reported_once() {
+    let n = 4_000;
+    let unknown: String = (0..n).map(|i| format!("geometry g{i} extends g{} {{ a{i} = 1 m }}\n", i + 1)).collect();
+    let (_, c) = check(&unknown);
+    let codes: Vec<&str> = c.diags.iter().map(|d| d.code).collect();
+    assert_eq!(codes, ["E0410"], "{:?}", c.diags.iter().map(|d| &d.message).collect::<Vec<_>>());
+    let cycle: String = (0..n).map(|i| format!("geometry g{i} extends g{} {{ a{i} = 1 m }}\n", (i + 1) % n)).collect();
+    let (world, c) = check(&cycle);
+    assert_eq!(c.diags.len(), 1);
+    assert_eq!(c.diags[0].code, "E0411");
+    assert_eq!(world.sources.line_col(c.diags[0].span.unwrap().file, c.diags[0].span.unwrap().start), (1, 10));
+}

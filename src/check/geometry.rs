@@ -38,6 +38,19 @@ pub fn resolve<'w>(
     overrides: &'w [ast::Param],
     diags: &mut Vec<Diagnostic>,
 ) -> Option<GeometryDef<'w>> {
+    resolve_remembering(world, name, overrides, diags, &mut HashSet::new())
+}
+
+/// Like [`resolve`]; `failed` holds the geometries whose chain failed to resolve (an unknown
+/// parent, a cycle), so that checking every geometry of a world walks each failing chain
+/// once: a geometry whose chain reaches one of them fails at once (its error was reported).
+pub fn resolve_remembering<'w>(
+    world: &'w World,
+    name: &ast::Ident,
+    overrides: &'w [ast::Param],
+    diags: &mut Vec<Diagnostic>,
+    failed: &mut HashSet<String>,
+) -> Option<GeometryDef<'w>> {
     let Some(first) = world.geometry(&name.name) else {
         let names: Vec<String> = world.geometries.iter().map(|g| g.item.name.name.clone()).collect();
         let d = Diagnostic::error("E0410", format!("unknown geometry `{}`", name.name)).at(name.span);
@@ -52,10 +65,20 @@ pub fn resolve<'w>(
     };
     let mut chain = vec![first];
     let mut on_chain: HashSet<&str> = HashSet::from([first.item.name.name.as_str()]);
+    let fail = |chain: &[&crate::loader::Sourced<ast::Geometry>], failed: &mut HashSet<String>| {
+        failed.extend(chain.iter().map(|g| g.item.name.name.clone()));
+        None
+    };
+    if failed.contains(&first.item.name.name) {
+        return None;
+    }
     while let Some(parent) = &chain[chain.len() - 1].item.extends {
+        if failed.contains(&parent.name) {
+            return fail(&chain, failed);
+        }
         let Some(g) = world.geometry(&parent.name) else {
             diags.push(Diagnostic::error("E0410", format!("unknown geometry `{}`", parent.name)).at(parent.span).label("extended here"));
-            return None;
+            return fail(&chain, failed);
         };
         if !on_chain.insert(g.item.name.name.as_str()) {
             let names: Vec<&str> = chain.iter().map(|c| c.item.name.name.as_str()).chain([g.item.name.name.as_str()]).collect();
@@ -68,7 +91,7 @@ pub fn resolve<'w>(
                         .hint("remove one `extends` of the cycle"),
                 );
             }
-            return None;
+            return fail(&chain, failed);
         }
         chain.push(g);
     }
@@ -129,27 +152,52 @@ pub fn covered<'w>(world: &'w World) -> HashSet<&'w str> {
             children.entry(p.name.as_str()).or_default().push(&g.item);
         }
     }
+    // The chain being walked: the parameter names it defines, and how often its parameters
+    // read each name (a child that defines a name the chain reads would change what the
+    // parent's check says about it: "defined here, but computed later").
+    struct Chain<'w> {
+        names: HashSet<&'w str>,
+        read: HashMap<String, usize>,
+    }
+    /// Enters `g`: returns the names it added and the names its parameters read.
+    fn enter<'w>(c: &mut Chain<'w>, g: &'w ast::Geometry) -> (Vec<&'w str>, Vec<String>) {
+        let added = g.params.iter().map(|p| p.name.name.as_str()).filter(|n| c.names.insert(n)).collect();
+        let mut r = Vec::new();
+        for p in &g.params {
+            crate::check::graph::refs(&p.value, &mut r);
+        }
+        let reads: Vec<String> = r.into_iter().map(|(n, _)| n).collect();
+        for n in &reads {
+            *c.read.entry(n.clone()).or_default() += 1;
+        }
+        (added, reads)
+    }
+    fn leave(c: &mut Chain, added: Vec<&str>, reads: Vec<String>) {
+        for n in added {
+            c.names.remove(n);
+        }
+        for n in reads {
+            if let Some(k) = c.read.get_mut(&n) {
+                *k -= 1;
+            }
+        }
+    }
     let mut out = HashSet::new();
-    let mut names: HashSet<&'w str> = HashSet::new();
-    // (geometry, index of its next child, the names it added to `names`)
-    let mut stack: Vec<(&'w ast::Geometry, usize, Vec<&'w str>)> = Vec::new();
+    let mut chain = Chain { names: HashSet::new(), read: HashMap::new() };
+    // (geometry, index of its next child, what entering it added)
+    let mut stack: Vec<(&'w ast::Geometry, usize, (Vec<&'w str>, Vec<String>))> = Vec::new();
     let mut seen: HashSet<&'w str> = HashSet::new();
-    let enter = |g: &'w ast::Geometry, names: &mut HashSet<&'w str>| -> Vec<&'w str> {
-        g.params.iter().map(|p| p.name.name.as_str()).filter(|n| names.insert(n)).collect()
-    };
     for root in world.geometries.iter().filter(|g| g.item.extends.is_none()) {
         if !seen.insert(root.item.name.name.as_str()) {
             continue; // a duplicate name, reported by the loader
         }
-        let added = enter(&root.item, &mut names);
-        stack.push((&root.item, 0, added));
+        let entered = enter(&mut chain, &root.item);
+        stack.push((&root.item, 0, entered));
         while let Some((g, next, _)) = stack.last_mut() {
             let kids = children.get(g.name.name.as_str()).map_or(&[][..], |v| v.as_slice());
             let Some(&c) = kids.get(*next) else {
-                let (_, _, added) = stack.pop().expect("non-empty");
-                for n in added {
-                    names.remove(n);
-                }
+                let (_, _, (added, reads)) = stack.pop().expect("non-empty");
+                leave(&mut chain, added, reads);
                 continue;
             };
             *next += 1;
@@ -157,11 +205,15 @@ pub fn covered<'w>(world: &'w World) -> HashSet<&'w str> {
             if !seen.insert(c.name.name.as_str()) {
                 continue;
             }
-            if c.params.iter().all(|p| !names.contains(p.name.name.as_str())) {
+            let repeats_parent = c.params.iter().all(|p| {
+                let n = p.name.name.as_str();
+                !chain.names.contains(n) && chain.read.get(n).is_none_or(|k| *k == 0)
+            });
+            if repeats_parent {
                 out.insert(parent);
             }
-            let added = enter(c, &mut names);
-            stack.push((c, 0, added));
+            let entered = enter(&mut chain, c);
+            stack.push((c, 0, entered));
         }
     }
     out
@@ -203,6 +255,7 @@ pub fn compile(b: &mut Builder, g: &GeometryDef, scope: &Scope, design_inputs: &
         }
         if v.ty == Ty::Bool {
             b.error(Diagnostic::error("E0415", format!("parameter `{}` must be a number", p.name.name)).at(p.value.span));
+            sc.poisoned.insert(p.name.name.clone());
             continue;
         }
         if let Some(x) = v.const_value().filter(|x| !x.is_finite()) {

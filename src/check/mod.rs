@@ -107,9 +107,10 @@ impl<'w> Context<'w> {
             cx.mission_index.insert(m.item.name.name.clone(), i);
         }
         let covered = geometry::covered(world);
+        let mut failed = HashSet::new();
         for g in world.geometries.iter().filter(|g| !covered.contains(g.item.name.name.as_str())) {
             let mut diags = Vec::new();
-            if let Some(def) = geometry::resolve(world, &g.item.name, &[], &mut diags) {
+            if let Some(def) = geometry::resolve_remembering(world, &g.item.name, &[], &mut diags, &mut failed) {
                 let mut b = cx.builder();
                 geometry::compile(&mut b, &def, &cx.geometry_scope(), &[]);
                 diags.append(&mut b.diags);
