@@ -159,8 +159,10 @@ pub fn covered<'w>(world: &'w World) -> HashSet<&'w str> {
         names: HashSet<&'w str>,
         read: HashMap<String, usize>,
     }
-    /// Enters `g`: returns the names it added and the names its parameters read.
-    fn enter<'w>(c: &mut Chain<'w>, g: &'w ast::Geometry) -> (Vec<&'w str>, Vec<String>) {
+    /// What entering a geometry added: the names it defined, the names its parameters read.
+    type Entered<'w> = (Vec<&'w str>, Vec<String>);
+    /// Enters `g`.
+    fn enter<'w>(c: &mut Chain<'w>, g: &'w ast::Geometry) -> Entered<'w> {
         let added = g.params.iter().map(|p| p.name.name.as_str()).filter(|n| c.names.insert(n)).collect();
         let mut r = Vec::new();
         for p in &g.params {
@@ -185,7 +187,7 @@ pub fn covered<'w>(world: &'w World) -> HashSet<&'w str> {
     let mut out = HashSet::new();
     let mut chain = Chain { names: HashSet::new(), read: HashMap::new() };
     // (geometry, index of its next child, what entering it added)
-    let mut stack: Vec<(&'w ast::Geometry, usize, (Vec<&'w str>, Vec<String>))> = Vec::new();
+    let mut stack: Vec<(&'w ast::Geometry, usize, Entered<'w>)> = Vec::new();
     let mut seen: HashSet<&'w str> = HashSet::new();
     for root in world.geometries.iter().filter(|g| g.item.extends.is_none()) {
         if !seen.insert(root.item.name.name.as_str()) {
