@@ -116,7 +116,9 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
     for s in &p.states {
         slots[s.slot as usize] = slots[s.init as usize];
     }
-    let is_state = |slot: u32| p.states.iter().any(|s| s.slot == slot);
+    // A set, not a scan: it is asked once per state and output (20,000 states made it 4e8).
+    let state_slots: std::collections::HashSet<u32> = p.states.iter().map(|s| s.slot).collect();
+    let is_state = |slot: u32| state_slots.contains(&slot);
     let tracks: Vec<Track> = p
         .outputs
         .iter()
@@ -234,7 +236,9 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
     for s in &p.states {
         slots[s.slot as usize] = slots[s.init as usize];
     }
-    let is_state = |slot: u32| p.states.iter().any(|s| s.slot == slot);
+    // A set, not a scan: it is asked once per state and output (20,000 states made it 4e8).
+    let state_slots: std::collections::HashSet<u32> = p.states.iter().map(|s| s.slot).collect();
+    let is_state = |slot: u32| state_slots.contains(&slot);
     let nout = p.outputs.len();
     let rates: Vec<(usize, usize, bool)> =
         p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
