@@ -150,6 +150,8 @@ pub struct Builder {
     calls: Vec<String>,
     /// Calls inlined so far into this builder's code.
     inlined: usize,
+    /// The spans in `departures`, each recorded once.
+    departure_spans: std::collections::HashSet<Span>,
 }
 
 /// How deep user functions may call each other (each call is inlined).
@@ -183,6 +185,7 @@ impl Builder {
             functions: HashMap::new(),
             calls: Vec::new(),
             inlined: 0,
+            departure_spans: std::collections::HashSet::new(),
         }
     }
 
@@ -434,7 +437,7 @@ impl Builder {
                             .hint("say why the printed formula mixes dimensions"),
                     );
                 }
-                if !self.departures.iter().any(|d| d.span == e.span) {
+                if self.departure_spans.insert(e.span) {
                     self.departures.push(Departure { span: e.span, from, to: u.dim, reason: reason.value.clone() });
                 }
                 Some(Val { ty: Ty::Num(u.dim), ..v })
