@@ -39,15 +39,6 @@ pub use pipeline::{OutputSpec, PipelineGraph, Program, StateSpec};
 pub use study::{Case, Study};
 pub use sweep::SweepPlan;
 
-/// A mission named by a study or a sweep.
-pub enum MissionRef {
-    /// Its index in [`Context::missions`].
-    Checked(usize),
-    /// It exists, and its errors were reported when the world was checked.
-    HadErrors,
-    Unknown,
-}
-
 /// What every plan shares, checked once per world: the atmospheres, the missions (derived
 /// into legs), and the diagnostics and departures found so far.
 pub struct Context<'w> {
@@ -134,12 +125,27 @@ impl<'w> Context<'w> {
         expr::Scope { atmospheres: self.atmosphere_names.clone(), ..expr::Scope::default() }
     }
 
-    /// What mission `name` is.
-    pub fn mission(&self, name: &str) -> MissionRef {
-        match self.mission_index.get(name) {
-            Some(Some(i)) => MissionRef::Checked(*i),
-            Some(None) => MissionRef::HadErrors,
-            None => MissionRef::Unknown,
+    /// The mission a study or a sweep runs: its index in `missions`, once its step count at
+    /// `step` is checked (E0477). None when it had errors (reported when the world was
+    /// checked) or does not exist (E0476).
+    pub fn run_mission(&mut self, m: &ast::Ident, step: Option<f64>) -> Option<usize> {
+        match self.mission_index.get(&m.name) {
+            Some(&Some(i)) => {
+                if let Some(dt) = step {
+                    mission::check_step_count(&self.missions[i], dt, m.span, &mut self.diags);
+                }
+                Some(i)
+            }
+            Some(None) => None,
+            None => {
+                let names: Vec<String> = self.world.missions.iter().map(|p| p.item.name.name.clone()).collect();
+                let d = Diagnostic::error("E0476", format!("unknown mission `{}`", m.name)).at(m.span);
+                self.diags.push(match expr::closest(&m.name, names.iter()) {
+                    Some(c) => d.hint(format!("did you mean `{c}`?")),
+                    None => d.hint("import the mission file, e.g. `import \"../missions/thesis/mission_1.rdaa\"`"),
+                });
+                None
+            }
         }
     }
 

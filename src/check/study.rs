@@ -4,9 +4,9 @@
 use std::collections::HashMap;
 
 use crate::check::expr::{closest, Departure};
-use crate::check::mission::{check_step_count, integrator_step, MissionData};
+use crate::check::mission::{integrator_step, MissionData};
 use crate::check::pipeline::{self, OutputSpec, PipelineGraph, Program};
-use crate::check::{geometry, Context, MissionRef};
+use crate::check::{geometry, Context};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast;
 
@@ -63,26 +63,7 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<Study> {
             cx.diags.push(d);
             continue;
         };
-        let mut mission_idx = Vec::new();
-        for m in &run.missions {
-            match cx.mission(&m.name) {
-                MissionRef::Checked(i) => {
-                    if let Some(dt) = step {
-                        check_step_count(&cx.missions[i], dt, m.span, &mut cx.diags);
-                    }
-                    mission_idx.push(i);
-                }
-                MissionRef::HadErrors => {} // it had errors, reported when the world was checked
-                MissionRef::Unknown => {
-                    let names: Vec<String> = world.missions.iter().map(|p| p.item.name.name.clone()).collect();
-                    let d = Diagnostic::error("E0476", format!("unknown mission `{}`", m.name)).at(m.span);
-                    cx.diags.push(match closest(&m.name, names.iter()) {
-                        Some(c) => d.hint(format!("did you mean `{c}`?")),
-                        None => d.hint("import the mission file, e.g. `import \"../missions/thesis/mission_1.rdaa\"`"),
-                    });
-                }
-            }
-        }
+        let mission_idx: Vec<usize> = run.missions.iter().filter_map(|m| cx.run_mission(m, step)).collect();
         for gref in &run.geometries {
             let mut diags = Vec::new();
             let def = geometry::resolve(world, &gref.name, &gref.overrides, &mut diags);

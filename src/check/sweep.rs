@@ -11,9 +11,9 @@ use std::collections::{HashMap, HashSet};
 
 use crate::check::expr::{closest, fits, show_ty, Builder, Operand, Scope, Ty, Val, Var};
 use crate::check::geometry::{self, GeometryDef};
-use crate::check::mission::{check_step_count, integrator_step, MissionData};
+use crate::check::mission::{integrator_step, MissionData};
 use crate::check::pipeline::{self, Program};
-use crate::check::{si_label, source_text, table_path, Context, MissionRef};
+use crate::check::{si_label, source_text, table_path, Context};
 use crate::diag::Diagnostic;
 use crate::syntax::ast::{self, Expr, ExprKind, Sample};
 use crate::units::{Dim, Unit};
@@ -269,26 +269,8 @@ fn header<'w>(cx: &mut Context<'w>, sw: &'w ast::Sweep) -> (Option<Header<'w>>, 
     let geo = geometry::resolve(world, geo_id, &[], &mut diags);
     cx.absorb(diags, Vec::new());
     let Some(geo) = geo else { return (None, step) };
-    let mut missions = Vec::new();
-    for m in &sw.missions {
-        match cx.mission(&m.name) {
-            MissionRef::Checked(i) => {
-                if let Some(dt) = step {
-                    check_step_count(&cx.missions[i], dt, m.span, &mut cx.diags);
-                }
-                missions.push(cx.missions[i].clone());
-            }
-            MissionRef::HadErrors => {} // its errors were reported when the world was checked
-            MissionRef::Unknown => {
-                let names: Vec<String> = world.missions.iter().map(|p| p.item.name.name.clone()).collect();
-                let d = Diagnostic::error("E0476", format!("unknown mission `{}`", m.name)).at(m.span);
-                cx.diags.push(match closest(&m.name, names.iter()) {
-                    Some(c) => d.hint(format!("did you mean `{c}`?")),
-                    None => d.hint("import the mission file"),
-                });
-            }
-        }
-    }
+    let indices: Vec<usize> = sw.missions.iter().filter_map(|m| cx.run_mission(m, step)).collect();
+    let missions: Vec<MissionData> = indices.into_iter().map(|i| cx.missions[i].clone()).collect();
     if sw.missions.is_empty() {
         cx.diags.push(Diagnostic::error("E0606", "a sweep needs at least one mission").at(sw.name.span));
     }
