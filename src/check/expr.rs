@@ -830,17 +830,26 @@ impl Builder {
             }
             body_scope.locals.insert(pname.name.clone(), Val { ty: Ty::Num(u.dim), ..*v });
         }
-        self.calls.push(name.clone());
-        let body = self.expr(&f.body, &body_scope);
+        self.body(f, &body_scope)
+    }
+
+    /// A function's body compiled in `scope` (its parameters bound), checked against the
+    /// declared result (E0341); the value takes the declared dimension.
+    fn body(&mut self, f: &ast::Function, scope: &Scope) -> Option<Val> {
+        self.calls.push(f.name.name.clone());
+        let body = self.expr(&f.body, scope);
         self.calls.pop();
         let body = body?;
         let ret = self.unit(&f.ret)?;
         if !fits(&body.ty, &ret.dim) {
             self.error(
-                Diagnostic::error("E0341", format!("function `{name}` is declared {} but its body is {}", ret.dim, show_ty(&body.ty)))
-                    .at(f.body.span)
-                    .label(format!("this is {}", show_ty(&body.ty)))
-                    .note(f.ret.span, format!("declared {}", ret.dim)),
+                Diagnostic::error(
+                    "E0341",
+                    format!("function `{}` is declared {} but its body is {}", f.name.name, ret.dim, show_ty(&body.ty)),
+                )
+                .at(f.body.span)
+                .label(format!("this is {}", show_ty(&body.ty)))
+                .note(f.ret.span, format!("declared {}", ret.dim)),
             );
             return None;
         }
@@ -880,21 +889,7 @@ impl Builder {
         for ((p, _), v) in f.params.iter().zip(args) {
             body_scope.locals.insert(p.name.clone(), v);
         }
-        self.calls.push(f.name.name.clone());
-        let body = self.expr(&f.body, &body_scope);
-        self.calls.pop();
-        let (Some(body), Some(ret)) = (body, self.unit(&f.ret)) else { return };
-        if !fits(&body.ty, &ret.dim) {
-            self.error(
-                Diagnostic::error(
-                    "E0341",
-                    format!("function `{}` is declared {} but its body is {}", f.name.name, ret.dim, show_ty(&body.ty)),
-                )
-                .at(f.body.span)
-                .label(format!("this is {}", show_ty(&body.ty)))
-                .note(f.ret.span, format!("declared {}", ret.dim)),
-            );
-        }
+        self.body(f, &body_scope);
     }
 }
 
