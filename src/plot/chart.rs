@@ -202,17 +202,20 @@ impl Frame {
     }
 }
 
+/// A y value as drawn: its decimal log on a log axis (NaN where y <= 0), else itself.
+fn drawn_y(c: &LineChart, y: f64) -> f64 {
+    if !c.y_log {
+        y
+    } else if y > 0.0 {
+        y.log10()
+    } else {
+        f64::NAN
+    }
+}
+
 /// The series' points with y as drawn: its decimal log on a log axis (NaN where y <= 0).
 fn drawn_points(c: &LineChart) -> Vec<Vec<(f64, f64)>> {
-    let ty = |y: f64| {
-        if !c.y_log {
-            y
-        } else if y > 0.0 {
-            y.log10()
-        } else {
-            f64::NAN
-        }
-    };
+    let ty = |y: f64| drawn_y(c, y);
     c.series.iter().map(|s| s.points.iter().map(|&(x, y)| (x, ty(y))).collect()).collect()
 }
 
@@ -369,15 +372,7 @@ fn draw_titles(svg: &mut Svg, c: &LineChart, f: &Frame) {
 /// halo; a label that had to move away from its point gets a thin leader line to it.
 fn draw_annotations(svg: &mut Svg, c: &LineChart, f: &Frame, placer: &mut Placer) {
     let (x0, x1, y0, y1) = f.bounds();
-    let ty = |y: f64| {
-        if !c.y_log {
-            y
-        } else if y > 0.0 {
-            y.log10()
-        } else {
-            f64::NAN
-        }
-    };
+    let ty = |y: f64| drawn_y(c, y);
     let visible: Vec<(f64, f64, String)> = c
         .annotations
         .iter()
