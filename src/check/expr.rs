@@ -147,18 +147,12 @@ pub struct Builder {
     /// The user functions a call may name: the world's, and those of the model being inlined.
     pub functions: HashMap<String, Arc<ast::Function>>,
     /// The functions being inlined, innermost last: a call of one of them is a recursion.
-    calls: Vec<String>,
+    pub(super) calls: Vec<String>,
     /// Calls inlined so far into this builder's code.
-    inlined: usize,
+    pub(super) inlined: usize,
     /// The spans in `departures`, each recorded once.
     departure_spans: std::collections::HashSet<Span>,
 }
-
-/// How deep user functions may call each other (each call is inlined).
-const MAX_CALL_DEPTH: usize = 32;
-/// How many calls one program may inline: a function that calls another twice, 30 deep,
-/// would otherwise expand to a billion copies.
-const MAX_INLINED_CALLS: usize = 10_000;
 
 impl Default for Builder {
     fn default() -> Self {
@@ -770,129 +764,6 @@ impl Builder {
     }
 }
 
-impl Builder {
-    /// A call of a user function: the arguments checked against the declared parameter
-    /// units, the body inlined with the parameters bound (it sees nothing else but named
-    /// constants and functions), the result checked against the declared unit.
-    fn call_function(&mut self, f: &ast::Function, args: &[Expr], scope: &Scope, span: Span) -> Option<Val> {
-        let name = &f.name.name;
-        let vals: Vec<Option<Val>> = args.iter().map(|a| self.expr(a, scope)).collect();
-        if args.len() != f.params.len() {
-            let want = f.params.len().to_string();
-            self.error(arity(span, name, &want, args.len()).note(f.name.span, "defined here"));
-            return None;
-        }
-        let vals: Vec<Val> = vals.into_iter().collect::<Option<Vec<_>>>()?;
-        if self.calls.iter().any(|c| c == name) {
-            let chain = self.calls.iter().chain([name]).map(|c| format!("`{c}`")).collect::<Vec<_>>().join(" -> ");
-            self.error(
-                Diagnostic::error("E0342", format!("function `{name}` calls itself: {chain}"))
-                    .at(span)
-                    .note(f.name.span, "defined here")
-                    .hint("functions are inlined where they are called, so they cannot recurse; write the iteration out, or use a state"),
-            );
-            return None;
-        }
-        self.inlined += 1;
-        if self.inlined > MAX_INLINED_CALLS {
-            self.error(
-                Diagnostic::error("E0342", format!("the functions called here expand to more than {MAX_INLINED_CALLS} inlined calls"))
-                    .at(span)
-                    .note(f.name.span, format!("`{name}` is defined here"))
-                    .hint("each call is inlined: a function that calls another several times, many levels deep, grows exponentially"),
-            );
-            return None;
-        }
-        if self.calls.len() >= MAX_CALL_DEPTH {
-            self.error(
-                Diagnostic::error("E0342", format!("functions call each other more than {MAX_CALL_DEPTH} deep at `{name}`"))
-                    .at(span)
-                    .hint("each call is inlined; a chain this deep is almost certainly a mistake"),
-            );
-            return None;
-        }
-        let mut body_scope = Scope { what: "function parameter", ..Scope::default() };
-        for ((pname, unit), (v, a)) in f.params.iter().zip(vals.iter().zip(args)) {
-            let u = self.unit(unit)?;
-            plain_zero_in_offset_unit(self, &v.ty, &u, a.span, unit.span);
-            if !fits(&v.ty, &u.dim) {
-                self.error(
-                    Diagnostic::error(
-                        "E0340",
-                        format!("parameter `{}` of `{name}` is {}, the argument is {}", pname.name, u.dim, show_ty(&v.ty)),
-                    )
-                    .at(a.span)
-                    .label(format!("this is {}", show_ty(&v.ty)))
-                    .note(unit.span, format!("declared {}", u.dim))
-                    .hint("convert the argument, or if the mismatch is deliberate write `(...) as UNIT because \"reason\"`"),
-                );
-                return None;
-            }
-            body_scope.locals.insert(pname.name.clone(), Val { ty: Ty::Num(u.dim), ..*v });
-        }
-        self.body(f, &body_scope)
-    }
-
-    /// A function's body compiled in `scope` (its parameters bound), checked against the
-    /// declared result (E0341); the value takes the declared dimension.
-    fn body(&mut self, f: &ast::Function, scope: &Scope) -> Option<Val> {
-        self.calls.push(f.name.name.clone());
-        let body = self.expr(&f.body, scope);
-        self.calls.pop();
-        let body = body?;
-        let ret = self.unit(&f.ret)?;
-        if !fits(&body.ty, &ret.dim) {
-            self.error(
-                Diagnostic::error(
-                    "E0341",
-                    format!("function `{}` is declared {} but its body is {}", f.name.name, ret.dim, show_ty(&body.ty)),
-                )
-                .at(f.body.span)
-                .label(format!("this is {}", show_ty(&body.ty)))
-                .note(f.ret.span, format!("declared {}", ret.dim)),
-            );
-            return None;
-        }
-        Some(Val { ty: Ty::Num(ret.dim), ..body })
-    }
-
-    /// Checks a function on its own, every parameter an unknown value of its declared unit
-    /// (what a call would find, so errors show in functions nothing calls yet).
-    pub fn check_function(&mut self, f: &ast::Function) {
-        let mut seen: HashMap<&str, Span> = HashMap::new();
-        for (p, _) in &f.params {
-            if let Some(first) = seen.insert(p.name.as_str(), p.span) {
-                self.error(
-                    Diagnostic::error("E0344", format!("parameter `{}` of `{}` is declared twice", p.name, f.name.name))
-                        .at(p.span)
-                        .note(first, "first declared here"),
-                );
-                return;
-            }
-        }
-        if builtin(&f.name.name).is_some() {
-            self.error(
-                Diagnostic::error("E0343", format!("`{}` is a built-in function", f.name.name))
-                    .at(f.name.span)
-                    .hint("give the function another name; built-ins keep their meaning everywhere"),
-            );
-            return;
-        }
-        let mut args = Vec::new();
-        for (p, unit) in &f.params {
-            let Some(u) = self.unit(unit) else { return };
-            let s = self.input_slot(&p.name, Var::Step);
-            args.push(Val { ty: Ty::Num(u.dim), var: Var::Step, op: Operand::Slot(s) });
-        }
-        // Bind the unknowns directly (no argument expressions to check).
-        let mut body_scope = Scope { what: "function parameter", ..Scope::default() };
-        for ((p, _), v) in f.params.iter().zip(args) {
-            body_scope.locals.insert(p.name.clone(), v);
-        }
-        self.body(f, &body_scope);
-    }
-}
-
 fn unify(a: &Ty, b: &Ty) -> Option<Ty> {
     match (a, b) {
         (Ty::Zero, Ty::Zero) => Some(Ty::Zero),
@@ -937,7 +808,7 @@ fn mismatch(code: &'static str, msg: &str, span: Span, found: &Ty, hint: Option<
     }
 }
 
-fn arity(span: Span, name: &str, want: &str, got: usize) -> Diagnostic {
+pub(super) fn arity(span: Span, name: &str, want: &str, got: usize) -> Diagnostic {
     Diagnostic::error("E0327", format!("`{name}` takes {want} argument{}, found {got}", if want == "1" { "" } else { "s" })).at(span)
 }
 
@@ -1012,6 +883,11 @@ static BUILTINS: &[(&str, F)] = &[
 
 fn builtin(name: &str) -> Option<(&'static str, F)> {
     BUILTINS.iter().find(|b| b.0 == name).map(|b| (b.0, b.1))
+}
+
+/// Whether `name` is a built-in function.
+pub fn is_builtin(name: &str) -> bool {
+    builtin(name).is_some()
 }
 
 pub fn builtin_names() -> Vec<&'static str> {

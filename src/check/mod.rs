@@ -23,6 +23,7 @@ use crate::syntax::ast;
 use crate::units::Dim;
 
 pub mod expr;
+mod function;
 pub mod geometry;
 pub mod graph;
 pub mod mission;
