@@ -74,6 +74,32 @@ pub struct CaseResult {
     pub legs: Vec<Vec<f64>>,
     pub mission: Vec<f64>,
     pub steps: u64,
+    /// The first solve that failed, if one did (its result is NaN from there on).
+    pub fault: Option<SolveFault>,
+}
+
+/// Where a solve failed: which solve (an index into `Program::solve_sites`), why, and when.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveFault {
+    pub site: usize,
+    pub why: crate::solver::Failure,
+    /// None: in the per-design code.
+    pub leg: Option<usize>,
+    /// None: in the per-leg code.
+    pub step: Option<u64>,
+    /// Mission time at the start of that step, s.
+    pub time: f64,
+}
+
+/// The first solve whose status slot says it failed in the code just run.
+fn failed_solve(p: &Program, slots: &[f64]) -> Option<(usize, crate::solver::Failure)> {
+    p.solve_sites.iter().enumerate().find_map(|(i, s)| {
+        let code = slots[s.status as usize];
+        if code == 0.0 {
+            return None;
+        }
+        crate::solver::Failure::from_code(code, slots[s.info[0] as usize], slots[s.info[1] as usize]).map(|why| (i, why))
+    })
 }
 
 /// Number of steps of a leg and the length of its last step. A leg always takes at least
@@ -113,6 +139,19 @@ enum Track {
 pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> CaseResult {
     let atm = p.atmospheres.as_slice();
     p.design_code.run(slots, atm);
+    let solves = !p.solve_sites.is_empty();
+    let mut fault: Option<SolveFault> = None;
+    let mut note = |slots: &[f64], leg: Option<usize>, step: Option<u64>, time: f64| {
+        if fault.is_none() {
+            if let Some((site, why)) = failed_solve(p, slots) {
+                fault = Some(SolveFault { site, why, leg, step, time });
+            }
+        }
+    };
+    if solves {
+        note(slots, None, None, 0.0);
+    }
+    let mut clock = 0.0;
     for s in &p.states {
         slots[s.slot as usize] = slots[s.init as usize];
     }
@@ -150,16 +189,22 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
     let mut mission_acc = vec![Acc::EMPTY; nout];
     let mut legs = Vec::with_capacity(m.legs.len());
     let mut total_steps = 0;
-    for leg in &m.legs {
+    for (li, leg) in m.legs.iter().enumerate() {
         for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
             slots[*slot as usize] = v;
         }
         p.leg_code.run(slots, atm);
+        if solves {
+            note(slots, Some(li), None, clock);
+        }
         let mut acc = vec![Acc::EMPTY; nout];
         let (n, last_dt) = steps_of(leg.duration, dt);
         for k in 0..n {
             let h = if k + 1 == n { last_dt } else { dt };
             p.step_code.run(slots, atm);
+            if solves {
+                note(slots, Some(li), Some(k), clock + k as f64 * dt);
+            }
             if k == 0 {
                 for &(i, s) in &firsts {
                     acc[i].first = slots[s as usize];
@@ -187,6 +232,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
             }
         }
         total_steps += n;
+        clock += leg.duration;
         let row: Vec<f64> = p
             .outputs
             .iter()
@@ -224,7 +270,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
             _ => mission_acc[i].value(o.reduction),
         })
         .collect();
-    CaseResult { legs, mission, steps: total_steps }
+    CaseResult { legs, mission, steps: total_steps, fault }
 }
 
 /// Mission-level outputs of one program over one mission for `LANES` design points at once

@@ -19,9 +19,26 @@ const MAX_REPORTS: usize = 5;
 /// it happens in), located where the value went non-finite.
 pub fn check(study: &Study, results: &[CaseResult]) -> Vec<Diagnostic> {
     let mut reported: HashSet<(usize, usize)> = HashSet::new();
+    let mut solves_reported: HashSet<(usize, usize)> = HashSet::new();
     let mut out = Vec::new();
     for (case, r) in study.cases.iter().zip(results) {
         let p = &study.programs[case.program];
+        // A failed solve explains the NaN it left: report it instead of tracing the NaN.
+        if let Some(f) = r.fault {
+            if solves_reported.insert((case.program, f.site)) && out.len() < MAX_REPORTS {
+                let m = &study.missions[case.mission];
+                let mut when = format!("in case {} / {} / {}", case.case, case.geometry, m.name);
+                if let Some(li) = f.leg {
+                    let leg = &m.legs[li];
+                    when.push_str(&format!(", leg {} ({})", leg.index, leg.kind.name()));
+                    if let Some(k) = f.step {
+                        when.push_str(&format!(", step {} (t = {} s)", k + 1, shortest(f.time)));
+                    }
+                }
+                out.push(crate::check::solve::failure(&p.solve_sites[f.site], f.why, &when));
+            }
+            continue;
+        }
         let rows = r.legs.iter().map(|row| row.as_slice()).chain([r.mission.as_slice()]);
         let Some(o) = rows.flat_map(|row| row.iter().enumerate()).find(|(_, v)| !v.is_finite()).map(|(i, _)| i) else {
             continue;
@@ -109,7 +126,7 @@ fn reduction_name(r: Reduction) -> &'static str {
 
 /// The op that writes `slot`, if one does.
 fn writer(p: &Program, slot: u32) -> Option<At> {
-    (0..3).find_map(|k| p.lane_code[k].ops().iter().position(|op| vm::writes(op).contains(&slot)).map(|i| (k, i)))
+    (0..3).find_map(|k| p.lane_code[k].ops().iter().position(|op| vm::writes(op, p.lane_code[k].solves()).contains(&slot)).map(|i| (k, i)))
 }
 
 /// Runs the case op by op, remembering for every non-finite value where it came from: an op
@@ -134,12 +151,13 @@ fn trace(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize) -> 
     };
     let run = |k: usize, slots: &mut Vec<f64>, origin: &mut Vec<Option<std::rc::Rc<Origin>>>| {
         for (i, op) in p.lane_code[k].ops().iter().enumerate() {
-            let Some(v) = vm::eval(op, slots, atm) else { continue };
+            let solves = p.lane_code[k].solves();
+            let Some(v) = vm::eval(op, slots, atm, solves) else { continue };
             let d = op.dst() as usize;
             origin[d] = if v.is_finite() {
                 None
             } else {
-                let reads = vm::reads(op);
+                let reads = vm::reads(op, solves);
                 match reads.iter().find(|r| !slots[**r as usize].is_finite()) {
                     Some(r) => origin[*r as usize].clone(),
                     None => Some(std::rc::Rc::new(Origin::Op {

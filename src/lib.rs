@@ -19,6 +19,7 @@ pub mod loader;
 pub mod numfmt;
 pub mod output;
 pub mod plot;
+pub mod solver;
 pub mod sweep;
 pub mod syntax;
 pub mod thesis;

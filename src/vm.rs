@@ -97,6 +97,75 @@ pub enum Op {
     /// `d = if r f y then (r or o) else (o or r)`: (f, d, y, o, r_then). With `r_then` the
     /// then-branch is `r` and the else-branch slot `o`; without, the other way round.
     CmpSelectR(Bin, u32, u32, u32, bool),
+    /// `d = solve#i`: (i, d). Runs solve `i` of the code's table (see [`Solve`]).
+    Solve(u32, u32),
+}
+
+/// How a solve finds its root.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Method {
+    /// Brent's method on the bracket `[lo, hi]` (slots).
+    Bracket { lo: u32, hi: u32 },
+    /// Newton's method from `guess`, with the derivative of the residual in slot `deriv`.
+    Newton { guess: u32, deriv: u32 },
+}
+
+/// A `solve` expression: its body (the ops that depend on the unknown) runs once per
+/// iteration with the unknown's slot set, and the root finder reads the residual slot.
+/// Everything the body reads from outside was computed before the solve op runs, so the
+/// body holds only the work that really changes with the unknown.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Solve {
+    pub method: Method,
+    pub unknown: u32,
+    pub residual: u32,
+    /// An absolute tolerance on the unknown (its slot); None: to rounding.
+    pub tol: Option<u32>,
+    pub max_iter: u32,
+    pub dst: u32,
+    /// 0 after a success, else the failure's code ([`crate::solver::Failure::code`]), with its
+    /// two numbers in `info`: the run checks these slots and reports where a solve failed.
+    pub status: u32,
+    pub info: [u32; 2],
+    /// The body for scalar runs (fused) and for lanes (unfused).
+    pub body: Vec<Op>,
+    pub lane_body: Vec<Op>,
+    /// Slots outside the body that the body reads.
+    pub inputs: Vec<u32>,
+}
+
+impl Solve {
+    /// The slots the solve op reads outside its body.
+    fn outer_reads(&self) -> Vec<u32> {
+        let mut r = match self.method {
+            Method::Bracket { lo, hi } => vec![lo, hi],
+            Method::Newton { guess, .. } => vec![guess],
+        };
+        r.extend(self.tol);
+        r.extend(self.inputs.iter().copied());
+        r
+    }
+    fn max_slot(&self) -> u32 {
+        let body = self.body.iter().chain(&self.lane_body).map(|op| match op {
+            Op::Solve(..) => op.dst(),
+            _ => op.max_slot_plain(),
+        });
+        body.chain(self.outer_reads())
+            .chain([self.unknown, self.residual, self.dst, self.status, self.info[0], self.info[1]])
+            .fold(0, u32::max)
+    }
+    /// Fuses the scalar body (the lane body stays unfused).
+    pub fn fuse_body(&mut self, table: &[Solve]) {
+        let (residual, deriv) = (
+            self.residual,
+            match self.method {
+                Method::Newton { deriv, .. } => Some(deriv),
+                Method::Bracket { .. } => None,
+            },
+        );
+        let elsewhere = |s: u32| usize::from(s == residual || Some(s) == deriv);
+        self.body = fuse_ops(self.lane_body.clone(), table, &elsewhere);
+    }
 }
 
 impl Op {
@@ -116,11 +185,12 @@ impl Op {
             Op::Add(d, ..) | Op::Sub(d, ..) | Op::Mul(d, ..) | Op::Div(d, ..) | Op::Un(_, d, _) | Op::Bin(_, d, ..) => d,
             Op::Select(d, ..) | Op::Atmo(d, ..) | Op::CmpSelect(_, d, ..) | Op::CmpSelectR(_, d, ..) => d,
             Op::AddR(d, _) | Op::MulR(d, _) | Op::SubRC(d, _) | Op::SubCR(d, _) | Op::DivRC(d, _) | Op::DivCR(d, _) => d,
-            Op::SquareR(d) | Op::SqrtR(d) | Op::MulR2(_, _, d, _) => d,
+            Op::SquareR(d) | Op::SqrtR(d) | Op::MulR2(_, _, d, _) | Op::Solve(_, d) => d,
         }
     }
-    fn max_slot(&self) -> u32 {
-        writes(self).into_iter().chain(reads(self)).fold(0, u32::max)
+    /// The highest slot a non-solve op touches.
+    fn max_slot_plain(&self) -> u32 {
+        writes(self, &[]).into_iter().chain(reads(self, &[])).fold(0, u32::max)
     }
 }
 
@@ -140,9 +210,10 @@ fn is_compare(f: Bin) -> bool {
     matches!(f, Bin::Lt | Bin::Le | Bin::Gt | Bin::Ge | Bin::Eq | Bin::Ne)
 }
 
-/// The slots an op reads (the register `r` is not a slot).
-pub fn reads(op: &Op) -> Vec<u32> {
+/// The slots an op reads (the register `r` is not a slot); a solve's come from `solves`.
+pub fn reads(op: &Op, solves: &[Solve]) -> Vec<u32> {
     match *op {
+        Op::Solve(i, _) => solves.get(i as usize).map_or_else(Vec::new, Solve::outer_reads),
         Op::Add(_, a, b) | Op::Sub(_, a, b) | Op::Mul(_, a, b) | Op::Div(_, a, b) | Op::Bin(_, _, a, b) => vec![a, b],
         Op::Un(_, _, a) => vec![a],
         Op::Select(_, c, t, e) => vec![c, t, e],
@@ -155,10 +226,14 @@ pub fn reads(op: &Op) -> Vec<u32> {
     }
 }
 
-/// The slots an op writes (one, except for a fused pair).
-pub fn writes(op: &Op) -> Vec<u32> {
+/// The slots an op writes (one, except for a fused pair and a solve's status).
+pub fn writes(op: &Op, solves: &[Solve]) -> Vec<u32> {
     match *op {
         Op::MulR2(d1, _, d2, _) => vec![d1, d2],
+        Op::Solve(i, d) => match solves.get(i as usize) {
+            Some(sv) => vec![d, sv.status, sv.info[0], sv.info[1]],
+            None => vec![d],
+        },
         _ => vec![op.dst()],
     }
 }
@@ -205,17 +280,19 @@ fn read_register(op: Op, t: u32) -> Op {
 /// whose inputs are ready, takes the first reader of the last result, else the first in
 /// the original order. Every op still runs after the ops it reads, so the values (and
 /// bits) are unchanged. A list that is not in single-assignment form is left as it is.
-fn schedule(ops: Vec<Op>) -> Vec<Op> {
+fn schedule(ops: Vec<Op>, solves: &[Solve]) -> Vec<Op> {
     let mut writer = std::collections::HashMap::<u32, usize>::new();
     for (i, op) in ops.iter().enumerate() {
-        if writer.insert(op.dst(), i).is_some() {
-            return ops;
+        for w in writes(op, solves) {
+            if writer.insert(w, i).is_some() {
+                return ops;
+            }
         }
     }
     let mut waits = vec![0usize; ops.len()];
     let mut users: Vec<Vec<usize>> = vec![Vec::new(); ops.len()];
     for (j, op) in ops.iter().enumerate() {
-        let mut producers: Vec<usize> = reads(op).into_iter().filter_map(|r| writer.get(&r).copied()).collect();
+        let mut producers: Vec<usize> = reads(op, solves).into_iter().filter_map(|r| writer.get(&r).copied()).collect();
         producers.sort_unstable();
         producers.dedup();
         for i in producers {
@@ -253,9 +330,13 @@ fn schedule(ops: Vec<Op>) -> Vec<Op> {
 ///
 /// `reads_elsewhere(slot)` counts the slot's reads outside `ops` (other code, outputs,
 /// rates, states): a comparison read there keeps its own op.
-pub fn fuse(ops: Vec<Op>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
+pub fn fuse(ops: Vec<Op>, solves: &std::sync::Arc<[Solve]>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
+    Code::with_solves(fuse_ops(ops, solves, reads_elsewhere), std::sync::Arc::clone(solves))
+}
+
+fn fuse_ops(ops: Vec<Op>, solves: &[Solve], reads_elsewhere: &dyn Fn(u32) -> usize) -> Vec<Op> {
     let mut count = std::collections::HashMap::<u32, usize>::new();
-    for r in ops.iter().flat_map(reads) {
+    for r in ops.iter().flat_map(|op| reads(op, solves)) {
         *count.entry(r).or_default() += 1;
     }
     let mut paired: Vec<Op> = Vec::with_capacity(ops.len());
@@ -272,7 +353,7 @@ pub fn fuse(ops: Vec<Op>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
         paired.push(op);
     }
     let mut out: Vec<Op> = Vec::with_capacity(paired.len());
-    for op in schedule(paired) {
+    for op in schedule(paired, solves) {
         let op = match out.last() {
             Some(prev) => read_register(op, prev.dst()),
             None => op,
@@ -284,28 +365,47 @@ pub fn fuse(ops: Vec<Op>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
         }
         out.push(op);
     }
-    Code::new(out)
+    out
 }
 
 /// A list of ops with the highest slot it touches, so a run checks the slot vector once
 /// instead of at every access.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Code {
     ops: Vec<Op>,
-    /// One past the highest slot index used (0 when empty).
+    /// One past the highest slot index used, bodies of solves included (0 when empty).
     needs: usize,
+    /// The solves the code's `Solve` ops name (shared by a program's code lists).
+    solves: std::sync::Arc<[Solve]>,
+}
+
+impl Default for Code {
+    fn default() -> Self {
+        Code::new(Vec::new())
+    }
 }
 
 impl Code {
     pub fn new(ops: Vec<Op>) -> Code {
+        Code::with_solves(ops, std::sync::Arc::from(Vec::new()))
+    }
+    pub fn with_solves(ops: Vec<Op>, solves: std::sync::Arc<[Solve]>) -> Code {
         // The register holds the previous op's result: the first op has none to read (`run`
         // and `run_lanes` would disagree on what it reads).
         assert!(ops.first().is_none_or(|op| !reads_register(op)), "the first op of a code list reads the result register");
-        let needs = ops.iter().map(|o| o.max_slot() as usize + 1).max().unwrap_or(0);
-        Code { ops, needs }
+        for sv in solves.iter() {
+            assert!(sv.body.first().is_none_or(|op| !reads_register(op)), "the first op of a solve's body reads the result register");
+        }
+        let plain = ops.iter().map(|o| if let Op::Solve(..) = o { o.dst() } else { o.max_slot_plain() });
+        let bodies = solves.iter().map(Solve::max_slot);
+        let needs = plain.chain(bodies).map(|m| m as usize + 1).max().unwrap_or(0);
+        Code { ops, needs, solves }
     }
     pub fn ops(&self) -> &[Op] {
         &self.ops
+    }
+    pub fn solves(&self) -> &[Solve] {
+        &self.solves
     }
     pub fn len(&self) -> usize {
         self.ops.len()
@@ -314,20 +414,28 @@ impl Code {
         self.ops.is_empty()
     }
 
-    /// Runs the code over `slots`. Hot: called once per step. Kept out of line: inlined
-    /// into the step loop, the dispatch loop got worse registers and ran 1.2x slower
-    /// (`cargo bench --bench engine`).
-    #[inline(never)]
+    /// Runs the code over `slots`. Hot: called once per step.
     pub fn run(&self, slots: &mut [f64], atmospheres: &[Atmosphere]) {
         assert!(slots.len() >= self.needs, "slot vector too short for this code");
-        let s = slots.as_mut_ptr();
-        // SAFETY: every index in `ops` is below `self.needs` (computed in `new`, the only
-        // constructor), and `slots.len() >= self.needs` was just checked.
+        // SAFETY: every index in `ops` and in the bodies of `solves` is below `self.needs`
+        // (computed in `with_solves`, the only constructor), and `slots.len() >= self.needs`.
+        unsafe { run_ops(&self.ops, &self.solves, slots.as_mut_ptr(), atmospheres) }
+    }
+}
+
+/// Runs `ops` over the slots at `s`. Kept out of line: inlined into the step loop, the
+/// dispatch loop got worse registers and ran 1.2x slower (`cargo bench --bench engine`).
+///
+/// # Safety
+/// Every slot `ops` (and the bodies of the solves they name) touches is in bounds of `s`.
+#[inline(never)]
+unsafe fn run_ops(ops: &[Op], solves: &[Solve], s: *mut f64, atmospheres: &[Atmosphere]) {
+    {
         let get = |i: u32| unsafe { *s.add(i as usize) };
         let set = |i: u32, v: f64| unsafe { *s.add(i as usize) = v };
         // The result of the op before (never read by the first op: `fuse` sees to that).
         let mut r = 0.0;
-        for op in &self.ops {
+        for op in ops {
             let (d, v) = match *op {
                 Op::Add(d, a, b) => (d, get(a) + get(b)),
                 Op::Sub(d, a, b) => (d, get(a) - get(b)),
@@ -352,6 +460,8 @@ impl Code {
                     (d2, v * get(c2))
                 }
                 Op::CmpSelectR(f, d, y, o, r_then) => (d, if compare(f, r, get(y)) == r_then { r } else { get(o) }),
+                // SAFETY: the caller's bounds cover the solve's body too.
+                Op::Solve(i, d) => (d, unsafe { run_solve(&solves[i as usize], solves, s, atmospheres) }),
             };
             set(d, v);
             r = v;
@@ -359,12 +469,157 @@ impl Code {
     }
 }
 
+/// The root finder for one solve, as a state machine the body feeds.
+enum Machine {
+    Brent(crate::solver::Brent),
+    Newton(crate::solver::Newton),
+}
+
+impl Machine {
+    /// The machine for `sv` with its inputs read by `get`, and the first thing it wants.
+    fn start(sv: &Solve, get: impl Fn(u32) -> f64) -> (Machine, crate::solver::Next) {
+        let tol = sv.tol.map_or(0.0, &get);
+        match sv.method {
+            Method::Bracket { lo, hi } => {
+                let (m, n) = crate::solver::Brent::new(get(lo), get(hi), tol, sv.max_iter);
+                (Machine::Brent(m), n)
+            }
+            Method::Newton { guess, .. } => {
+                let (m, n) = crate::solver::Newton::new(get(guess), tol, sv.max_iter);
+                (Machine::Newton(m), n)
+            }
+        }
+    }
+    fn feed(&mut self, f: f64, df: f64) -> crate::solver::Next {
+        match self {
+            Machine::Brent(m) => m.feed(f),
+            Machine::Newton(m) => m.feed(f, df),
+        }
+    }
+}
+
+fn deriv_slot(sv: &Solve) -> Option<u32> {
+    match sv.method {
+        Method::Newton { deriv, .. } => Some(deriv),
+        Method::Bracket { .. } => None,
+    }
+}
+
+/// Runs a solve to its root (or failure, which leaves NaN and sets the status slots).
+///
+/// # Safety
+/// As [`run_ops`]: every slot of the solve and its body is in bounds of `s`.
+unsafe fn run_solve(sv: &Solve, solves: &[Solve], s: *mut f64, atmospheres: &[Atmosphere]) -> f64 {
+    use crate::solver::Next;
+    let get = |i: u32| unsafe { *s.add(i as usize) };
+    let set = |i: u32, v: f64| unsafe { *s.add(i as usize) = v };
+    let (mut m, mut next) = Machine::start(sv, get);
+    loop {
+        match next {
+            Next::Eval(x) => {
+                set(sv.unknown, x);
+                unsafe { run_ops(&sv.body, solves, s, atmospheres) };
+                next = m.feed(get(sv.residual), deriv_slot(sv).map_or(0.0, get));
+            }
+            Next::Done(x) => {
+                set(sv.status, 0.0);
+                return x;
+            }
+            Next::Fail(why) => {
+                let (a, b) = why.values();
+                set(sv.status, why.code());
+                set(sv.info[0], a);
+                set(sv.info[1], b);
+                return f64::NAN;
+            }
+        }
+    }
+}
+
+/// Runs one solve over `slots` (grown to cover its body if need be) and says how it ended:
+/// constants folded when a study is checked, and the trace of a failed run.
+pub fn solve_once(sv: &Solve, solves: &[Solve], slots: &mut Vec<f64>, atmospheres: &[Atmosphere]) -> Result<f64, crate::solver::Failure> {
+    let needs = solves.iter().map(Solve::max_slot).chain([sv.max_slot()]).max().unwrap_or(0) as usize + 1;
+    if slots.len() < needs {
+        slots.resize(needs, f64::NAN);
+    }
+    // SAFETY: `slots` covers every slot of the solve and of every solve in the table.
+    let v = unsafe { run_solve(sv, solves, slots.as_mut_ptr(), atmospheres) };
+    let (code, a, b) = (slots[sv.status as usize], slots[sv.info[0] as usize], slots[sv.info[1] as usize]);
+    match crate::solver::Failure::from_code(code, a, b) {
+        Some(why) => Err(why),
+        None => Ok(v),
+    }
+}
+
+/// [`run_solve`] for lanes: one machine per lane in lockstep, each fed exactly the values a
+/// scalar run would compute for it; a lane that has finished keeps its last point (its
+/// body reruns there, harmlessly) until every lane has.
+///
+/// # Safety
+/// As [`run_ops_lanes`].
+unsafe fn run_solve_lanes(sv: &Solve, solves: &[Solve], s: *mut Lane, atmospheres: &[Atmosphere]) -> Lane {
+    use crate::solver::Next;
+    let get = |i: u32| unsafe { *s.add(i as usize) };
+    let set = |i: u32, v: Lane| unsafe { *s.add(i as usize) = v };
+    let mut machines: Vec<Machine> = Vec::with_capacity(LANES);
+    let mut next = [Next::Done(0.0); LANES];
+    for (l, n) in next.iter_mut().enumerate() {
+        let (m, first) = Machine::start(sv, |i| get(i)[l]);
+        machines.push(m);
+        *n = first;
+    }
+    loop {
+        let mut x = get(sv.unknown);
+        let mut any = false;
+        for l in 0..LANES {
+            if let Next::Eval(v) = next[l] {
+                x[l] = v;
+                any = true;
+            }
+        }
+        if !any {
+            break;
+        }
+        set(sv.unknown, x);
+        unsafe { run_ops_lanes(&sv.lane_body, solves, s, atmospheres) };
+        let f = get(sv.residual);
+        let df = deriv_slot(sv).map_or([0.0; LANES], get);
+        for l in 0..LANES {
+            if let Next::Eval(_) = next[l] {
+                next[l] = machines[l].feed(f[l], df[l]);
+            }
+        }
+    }
+    let (mut out, mut status, mut info0, mut info1) = ([0.0; LANES], [0.0; LANES], get(sv.info[0]), get(sv.info[1]));
+    for l in 0..LANES {
+        match next[l] {
+            Next::Done(v) => out[l] = v,
+            Next::Fail(why) => {
+                out[l] = f64::NAN;
+                status[l] = why.code();
+                (info0[l], info1[l]) = why.values();
+            }
+            Next::Eval(_) => unreachable!("the loop runs until no lane evaluates"),
+        }
+    }
+    set(sv.status, status);
+    set(sv.info[0], info0);
+    set(sv.info[1], info1);
+    out
+}
+
 /// The value an unfused op computes from `slots` (the ops of `Program::lane_code`). None for
 /// the register forms, which only fused code has. Not on a hot path: the reference for
 /// tracing where a value went non-finite.
-pub fn eval(op: &Op, slots: &[f64], atmospheres: &[Atmosphere]) -> Option<f64> {
+pub fn eval(op: &Op, slots: &[f64], atmospheres: &[Atmosphere], solves: &[Solve]) -> Option<f64> {
     let g = |i: u32| slots[i as usize];
     Some(match *op {
+        Op::Solve(i, _) => {
+            // The body's scratch slots are written: run on a copy.
+            let mut scratch = slots.to_vec();
+            solve_once(&solves[i as usize], solves, &mut scratch, atmospheres).unwrap_or(f64::NAN)
+        }
         Op::Add(_, a, b) => g(a) + g(b),
         Op::Sub(_, a, b) => g(a) - g(b),
         Op::Mul(_, a, b) => g(a) * g(b),
@@ -401,8 +656,18 @@ impl Code {
     #[inline]
     pub fn run_lanes(&self, slots: &mut [Lane], atmospheres: &[Atmosphere]) {
         assert!(slots.len() >= self.needs, "slot vector too short for this code");
-        let s = slots.as_mut_ptr();
         // SAFETY: as in `run`: every index is below `self.needs <= slots.len()`.
+        unsafe { run_ops_lanes(&self.ops, &self.solves, slots.as_mut_ptr(), atmospheres) }
+    }
+}
+
+/// [`run_ops`] over lanes.
+///
+/// # Safety
+/// Every slot `ops` (and the bodies of the solves they name) touches is in bounds of `s`.
+#[inline]
+unsafe fn run_ops_lanes(ops: &[Op], solves: &[Solve], s: *mut Lane, atmospheres: &[Atmosphere]) {
+    {
         let get = |i: u32| unsafe { *s.add(i as usize) };
         let set = |i: u32, v: Lane| unsafe { *s.add(i as usize) = v };
         // The slot the op before wrote: the register forms read it.
@@ -419,7 +684,7 @@ impl Code {
             }};
         }
 
-        for op in &self.ops {
+        for op in ops {
             match *op {
                 Op::Add(d, a, b) => {
                     let (x, y) = (get(a), get(b));
@@ -495,6 +760,12 @@ impl Code {
                 Op::CmpSelectR(f, d, y, o, r_then) => {
                     let (r, y, o) = (get(prev), get(y), get(o));
                     lanes!(d, l, if compare(f, r[l], y[l]) == r_then { r[l] } else { o[l] })
+                }
+                Op::Solve(i, d) => {
+                    // SAFETY: the caller's bounds cover the solve's body too.
+                    let v = unsafe { run_solve_lanes(&solves[i as usize], solves, s, atmospheres) };
+                    set(d, v);
+                    prev = d;
                 }
             }
         }
@@ -669,6 +940,23 @@ pub fn disassemble(code: &Code, name: &dyn Fn(u32) -> String) -> String {
                 let (t, e) = if r_then { ("_".to_string(), n(o)) } else { (n(o), "_".to_string()) };
                 format!("{} = if {:?} _ {} then {t} else {e}", n(d), f, n(y))
             }
+            Op::Solve(i, d) => {
+                let sv = &code.solves[i as usize];
+                let how = match sv.method {
+                    Method::Bracket { lo, hi } => format!("in [{}, {}]", n(lo), n(hi)),
+                    Method::Newton { guess, deriv } => format!("from {} (derivative {})", n(guess), n(deriv)),
+                };
+                let body = disassemble(&Code { ops: sv.body.clone(), needs: 0, solves: std::sync::Arc::clone(&code.solves) }, name);
+                let body: String = body.lines().map(|l| format!("    {l}\n")).collect();
+                format!(
+                    "{} = solve {} {how} for {} = 0, {} iterations at most:\n{}",
+                    n(d),
+                    n(sv.unknown),
+                    n(sv.residual),
+                    sv.max_iter,
+                    body.trim_end()
+                )
+            }
         };
         out.push_str(&line);
         out.push('\n');
@@ -706,9 +994,9 @@ mod tests {
     fn schedule_keeps_the_order_of_code_that_reads_a_slot_before_writing_it() {
         // Slot 2 is read (its value from the previous run) before it is written.
         let ops = vec![Op::Add(3, 2, 0), Op::Mul(2, 0, 1), Op::Add(4, 2, 1)];
-        assert_eq!(schedule(ops.clone()), ops);
+        assert_eq!(schedule(ops.clone(), &[]), ops);
         // In single-assignment form, a reader of the last result moves up behind it.
         let ops = vec![Op::Mul(2, 0, 0), Op::Add(3, 1, 1), Op::Sub(4, 2, 1)];
-        assert_eq!(schedule(ops), vec![Op::Mul(2, 0, 0), Op::Sub(4, 2, 1), Op::Add(3, 1, 1)]);
+        assert_eq!(schedule(ops, &[]), vec![Op::Mul(2, 0, 0), Op::Sub(4, 2, 1), Op::Add(3, 1, 1)]);
     }
 }

@@ -1,7 +1,9 @@
 //! Runs whose outputs are not finite fail with E0480, located where the value went
-//! non-finite. Each `tests/fixtures/finite/*.rdaa` carries its expectation in a header
-//! (`// expect: E0480 at LINE:COL`, then `// why:`); the run must exit 1, say where, and still
-//! write its tables (so the user can see which rows are affected).
+//! non-finite, and a solve that fails at run time fails the run with E0481-E0484, naming the
+//! case, leg and step. Each `tests/fixtures/finite/*.rdaa` carries its expectation in a
+//! header (`// expect: CODE at LINE:COL`, then `// why:`, then any `// says: TEXT` lines the
+//! message must contain); the run must exit 1, say where, and still write its tables (so the
+//! user can see which rows are affected).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -46,6 +48,10 @@ fn non_finite_outputs_are_located_errors() {
         let name = f.file_name().unwrap().to_string_lossy();
         assert!(err.contains(&format!("{name}:{at}")), "{}: expected the error at {at}:\n{err}", f.display());
         assert!(!err.contains("panicked"), "{err}");
+        let text = std::fs::read_to_string(&f).unwrap();
+        for says in text.lines().filter_map(|l| l.strip_prefix("// says: ")) {
+            assert!(err.contains(says), "{}: expected the message to say `{says}`:\n{err}", f.display());
+        }
         // The tables are still written, with the non-finite values in them.
         let missions = std::fs::read_to_string(dir.path().join("missions.csv")).unwrap();
         assert!(missions.contains("inf") || missions.contains("NaN"), "{missions}");

@@ -249,7 +249,7 @@ proptest! {
         let mut plain = init.clone();
         Code::new(ops.clone()).run(&mut plain, &[]);
         // kept = 1: every slot is read elsewhere, so no comparison is paired away.
-        let fused = fuse(ops.clone(), &|_| kept);
+        let fused = fuse(ops.clone(), &std::sync::Arc::from(Vec::new()), &|_| kept);
         let mut fast = init.clone();
         fused.run(&mut fast, &[]);
         let mut lanes = vec![[0.0; LANES]; slots];
@@ -257,7 +257,7 @@ proptest! {
             *l = [*v; LANES];
         }
         fused.run_lanes(&mut lanes, &[]);
-        for d in fused.ops().iter().flat_map(rdaa::vm::writes) {
+        for d in fused.ops().iter().flat_map(|op| rdaa::vm::writes(op, &[])) {
             let d = d as usize;
             prop_assert!(same(plain[d], fast[d]), "slot {} of\n{:?}\nfused to\n{:?}", d, ops, fused.ops());
             prop_assert!(lanes[d].iter().all(|&v| same(v, plain[d])), "lanes, slot {} of\n{:?}\nfused to\n{:?}", d, ops, fused.ops());
@@ -296,4 +296,21 @@ fn long_comments_and_long_flat_lists_are_not_too_complex() {
     let (world, d) = rdaa::loader::load_text("flat.rdaa", &format!("geometry flat {{\n  mass = 1 kg\n{params}}}\n"), &search);
     assert!(d.is_empty(), "60,000 parameters: {:?}", d.iter().map(|d| d.code).take(5).collect::<Vec<_>>());
     assert_eq!(world.geometries[0].item.params.len(), 60_001);
+}
+
+proptest! {
+    /// Brent's method finds the root of any increasing cubic bracketed around it, to rounding
+    /// (the residual changes sign within a few ulps of the answer), and Newton's method from
+    /// the bracket's middle agrees with it where both converge.
+    #[test]
+    fn root_finders_find_bracketed_roots(root in -50.0f64..50.0, k in 0.01f64..100.0, c in 0.0f64..10.0, w in 0.1f64..30.0) {
+        let f = |x: f64| k * (x - root) + c * (x - root).powi(3);
+        let df = |x: f64| k + 3.0 * c * (x - root).powi(2);
+        let (lo, hi) = (root - w, root + 0.7 * w);
+        let b = rdaa::solver::brent(f, lo, hi, 0.0, 100).unwrap();
+        prop_assert!((b - root).abs() <= 8.0 * f64::EPSILON * root.abs().max(1.0), "brent {} vs {}", b, root);
+        if let Ok(n) = rdaa::solver::newton(|x| (f(x), df(x)), 0.5 * (lo + hi), 0.0, 100) {
+            prop_assert!((n - b).abs() <= 8.0 * f64::EPSILON * root.abs().max(1.0), "newton {} vs brent {}", n, b);
+        }
+    }
 }

@@ -239,6 +239,43 @@ fn lanes_compute_the_scalar_bits() {
     assert_eq!(partial[2].index, 19);
 }
 
+/// Solves run per lane, each with its own iteration: a batch gives the scalar bits, for
+/// designs whose solves succeed and for those whose solve fails (NaN).
+#[test]
+fn lanes_with_solves_compute_the_scalar_bits() {
+    let p = plan("tests/fixtures/sweeps/solves.rdaa", "s");
+    let mut ev = rdaa::sweep::Evaluator::new(&p);
+    let (mut failed, mut solved) = (0, 0);
+    for first in (0..77).step_by(8) {
+        for r in ev.eval_batch(first, 8) {
+            let s = ev.eval(r.index);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&r.values), bits(&s.values), "point {}", r.index);
+            if r.values.iter().any(|x| x.is_nan()) {
+                failed += 1;
+            } else {
+                solved += 1;
+            }
+        }
+    }
+    assert!(failed > 0 && solved > 0, "the fixture should have both kinds of design: {failed} failed, {solved} solved");
+}
+
+/// A sweep whose designs solve (some failing) writes the same bytes with 1 and 2 threads.
+#[test]
+fn sweeps_with_solves_do_not_depend_on_the_thread_count() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for (dir, n) in [(&a, "1"), (&b, "2")] {
+        let o = rdaa(&["sweep", "tests/fixtures/sweeps/solves.rdaa", "-q", "--threads", n, "--out", dir.path().to_str().unwrap()]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    for f in ["points.csv", "ranking.csv"] {
+        let (x, y) = (std::fs::read(a.path().join(f)).unwrap(), std::fs::read(b.path().join(f)).unwrap());
+        assert!(x.len() > 100, "{f} has content");
+        assert!(x == y, "{f} differs between --threads 1 and --threads 2");
+    }
+}
+
 /// The sweep of 10 waves (40,960 points) the interruption and locking tests stop part-way.
 const WAVES: &str = "tests/fixtures/sweeps/waves.rdaa";
 const WAVE: usize = 4096;

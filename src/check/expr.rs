@@ -18,10 +18,13 @@ use crate::vm::{self, Bin, Op, Un};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Var {
-    Const = 0,
-    Design = 1,
-    Leg = 2,
-    Step = 3,
+    Const,
+    Design,
+    Leg,
+    Step,
+    /// Changes with the unknown of the `k`-th enclosing solve (1 outermost): computed in
+    /// that solve's body, once per iteration.
+    Inner(u8),
 }
 
 impl Var {
@@ -31,8 +34,29 @@ impl Var {
             Var::Design => "per design",
             Var::Leg => "per leg",
             Var::Step => "per step",
+            Var::Inner(_) => "per iteration of a solve",
         }
     }
+}
+
+/// The ops of a solve's body under construction.
+#[derive(Default)]
+pub(super) struct Frame {
+    pub ops: Vec<Op>,
+}
+
+/// What a run needs to say where a solve failed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveSite {
+    pub span: Span,
+    pub unknown: String,
+    pub bracket: bool,
+    /// Slots: the status (0 success, else [`crate::solver::Failure::code`]) and its numbers.
+    pub status: u32,
+    pub info: [u32; 2],
+    /// SI dimensions of the unknown and of the residual, for the message.
+    pub unknown_dim: Dim,
+    pub residual_dim: Dim,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,21 +65,39 @@ pub enum Ty {
     Bool,
     /// A plain `0`: zero in any unit, so `if x <= 0 then 0 else x` needs no unit on the zeros.
     Zero,
+    /// A fixed-length array of numbers of one dimension (its elements are values of their
+    /// own, so arrays exist only when checking: the code sees scalars).
+    Arr(Dim, u32),
 }
 
 impl Ty {
-    fn show(&self) -> String {
+    pub fn show(&self) -> String {
         match self {
             Ty::Num(d) => d.to_string(),
             Ty::Bool => "bool".into(),
             Ty::Zero => "0 (any dimension)".into(),
+            // `W[2] (m^2*kg/s^3)`: the length right after the unit's name.
+            Ty::Arr(d, n) => {
+                let d = d.to_string();
+                match d.split_once(" (") {
+                    Some((name, si)) => format!("{name}[{n}] ({si}"),
+                    None => format!("{d}[{n}]"),
+                }
+            }
         }
     }
-    fn dim(&self) -> Option<Dim> {
+    pub fn dim(&self) -> Option<Dim> {
         match self {
             Ty::Num(d) => Some(*d),
             Ty::Zero => Some(Dim::NONE),
-            Ty::Bool => None,
+            Ty::Bool | Ty::Arr(..) => None,
+        }
+    }
+    /// The length of an array type.
+    pub fn array_len(&self) -> Option<u32> {
+        match self {
+            Ty::Arr(_, n) => Some(*n),
+            _ => None,
         }
     }
 }
@@ -64,6 +106,8 @@ impl Ty {
 pub enum Operand {
     Const(f64),
     Slot(u32),
+    /// An array: its elements are `Builder::arrays[i]`.
+    Array(u32),
 }
 
 /// A checked, compiled value.
@@ -81,7 +125,7 @@ impl Val {
     pub fn const_value(&self) -> Option<f64> {
         match self.op {
             Operand::Const(v) => Some(v),
-            Operand::Slot(_) => None,
+            Operand::Slot(_) | Operand::Array(_) => None,
         }
     }
 }
@@ -152,6 +196,14 @@ pub struct Builder {
     pub(super) inlined: usize,
     /// The spans in `departures`, each recorded once.
     departure_spans: std::collections::HashSet<Span>,
+    /// Every solve compiled so far (`Op::Solve` indexes this table), and the bodies of the
+    /// solves being compiled, innermost last.
+    pub solves: Vec<vm::Solve>,
+    pub(super) frames: Vec<Frame>,
+    /// The elements of every array value (`Operand::Array` indexes this).
+    pub(super) arrays: Vec<Vec<Val>>,
+    /// Where each solve of `solves` that runs (was not folded) is, for run-time failures.
+    pub solve_sites: Vec<SolveSite>,
 }
 
 impl Default for Builder {
@@ -180,7 +232,21 @@ impl Builder {
             calls: Vec::new(),
             inlined: 0,
             departure_spans: std::collections::HashSet::new(),
+            solves: Vec::new(),
+            frames: Vec::new(),
+            arrays: Vec::new(),
+            solve_sites: Vec::new(),
         }
+    }
+
+    /// The solve table every code list of this builder's program shares, bodies fused.
+    pub fn solve_table(&self) -> Arc<[vm::Solve]> {
+        let mut table = self.solves.clone();
+        let plain = self.solves.clone();
+        for sv in &mut table {
+            sv.fuse_body(&plain);
+        }
+        Arc::from(table)
     }
 
     /// A slot set from outside (leg quantities, states, swept parameters).
@@ -191,7 +257,7 @@ impl Builder {
         (self.init.len() - 1) as u32
     }
 
-    fn temp(&mut self, var: Var) -> u32 {
+    pub(super) fn temp(&mut self, var: Var) -> u32 {
         self.input_slot("", var)
     }
 
@@ -226,6 +292,15 @@ impl Builder {
         match v.op {
             Operand::Slot(s) => s,
             Operand::Const(c) => self.const_slot(c),
+            Operand::Array(_) => {
+                let mut d = Diagnostic::error("E0361", format!("an array ({}) where one number is needed", v.ty.show()))
+                    .hint("reduce it (`sum(a)`, `max(a)`, `mean(a)`, `trapz(y, x)`) or take one element (`a[0]`)");
+                if let Some(at) = self.at {
+                    d = d.at(at);
+                }
+                self.error(d);
+                self.const_slot(f64::NAN)
+            }
         }
     }
 
@@ -238,10 +313,19 @@ impl Builder {
         }
     }
 
-    fn emit(&mut self, var: Var, op: Op) {
-        debug_assert!(var != Var::Const);
-        self.code[var as usize - 1].push(op);
-        self.spans[var as usize - 1].push(self.at);
+    pub(super) fn emit(&mut self, var: Var, op: Op) {
+        let list = match var {
+            Var::Const => unreachable!("constants fold; they emit no op"),
+            Var::Design => 0,
+            Var::Leg => 1,
+            Var::Step => 2,
+            Var::Inner(k) => {
+                self.frames[k as usize - 1].ops.push(op);
+                return;
+            }
+        };
+        self.code[list].push(op);
+        self.spans[list].push(self.at);
     }
 
     /// The slot of an equal op emitted before, or a new one from `make`.
@@ -279,7 +363,7 @@ impl Builder {
         Val { ty, var, op: Operand::Slot(d) }
     }
 
-    fn select(&mut self, c: Val, t: Val, e: Val, ty: Ty) -> Val {
+    pub(super) fn select(&mut self, c: Val, t: Val, e: Val, ty: Ty) -> Val {
         if let Some(cv) = c.const_value() {
             let chosen = if cv != 0.0 { t } else { e };
             return Val { ty, ..chosen };
@@ -349,94 +433,123 @@ impl Builder {
                     }
                 }
                 let v = self.expr(a, scope)?;
-                match op {
-                    UnOp::Neg => {
-                        if v.ty == Ty::Bool {
-                            self.error(mismatch("E0301", "`-` needs a number", e.span, &v.ty, None));
-                            return None;
-                        }
-                        Some(self.un(Un::Neg, v, v.ty))
-                    }
-                    UnOp::Not => {
-                        if v.ty != Ty::Bool {
-                            self.error(mismatch("E0302", "`not` needs a condition (bool)", a.span, &v.ty, None));
-                            return None;
-                        }
-                        Some(self.un(Un::Not, v, Ty::Bool))
-                    }
+                if v.ty.array_len().is_some() {
+                    return self.map1(v, e.span, |b, x| b.unary_val(*op, x, e.span, a.span));
                 }
+                self.unary_val(*op, v, e.span, a.span)
             }
+            ExprKind::Array(items) => self.array_literal(items, scope, e.span),
+            ExprKind::Index(a, i) => self.index(a, i, scope),
             ExprKind::Binary(op, a, b) => self.binary(*op, a, b, scope, e.span),
-            ExprKind::If(c, t, f) => {
-                let cv = self.expr(c, scope);
-                let tv = self.expr(t, scope);
-                let fv = self.expr(f, scope);
-                let (cv, tv, fv) = (cv?, tv?, fv?);
-                if cv.ty != Ty::Bool {
-                    self.error(mismatch("E0303", "the condition of `if` must be a comparison or bool", c.span, &cv.ty, None));
-                    return None;
-                }
-                let ty = match unify(&tv.ty, &fv.ty) {
-                    Some(t) => t,
-                    None => {
-                        self.error(
-                            Diagnostic::error("E0304", "the branches of `if` have different dimensions")
-                                .at(t.span)
-                                .label(format!("this is {}", tv.ty.show()))
-                                .note(f.span, format!("this is {}", fv.ty.show()))
-                                .hint("both branches must have the same unit dimension"),
-                        );
-                        return None;
-                    }
-                };
-                Some(self.select(cv, tv, fv, ty))
-            }
+            ExprKind::If(c, t, f) => self.if_expr(c, t, f, scope),
+            ExprKind::Solve(s) => self.solve(s, scope, e.span),
             ExprKind::Departure { expr, unit, reason } => {
                 let v = self.expr(expr, scope)?;
-                let u = self.unit(unit)?;
-                if v.ty == Ty::Bool {
-                    self.error(mismatch(
-                        "E0308",
-                        "a condition cannot be departed to a quantity",
-                        expr.span,
-                        &v.ty,
-                        Some("departures relabel the dimension of a number"),
-                    ));
-                    return None;
+                if v.ty.array_len().is_some() {
+                    return self.map1(v, e.span, |b, x| b.departure(x, expr, unit, reason, e.span));
                 }
-                if u.scale != 1.0 || u.offset != 0.0 {
-                    let why =
-                        if u.offset != 0.0 { "this unit has an offset".to_string() } else { format!("this unit has scale {}", u.scale) };
-                    self.error(
-                        Diagnostic::error("E0305", "a departure must name a coherent SI unit")
-                            .at(unit.span)
-                            .label(why)
-                            .hint("departures relabel a dimension without converting the value: use m, kg, s, N, W, J, 1, ..."),
-                    );
-                    return None;
-                }
-                let from = v.ty.dim().unwrap_or(Dim::NONE);
-                if from == u.dim {
-                    self.error(
-                        Diagnostic::error("E0306", "this departure changes nothing")
-                            .at(e.span)
-                            .label(format!("the expression already is {}", u.dim))
-                            .hint("remove `as ... because ...`: departures are for real dimension mismatches only"),
-                    );
-                }
-                if reason.value.trim().is_empty() {
-                    self.error(
-                        Diagnostic::error("E0307", "a departure needs a reason")
-                            .at(reason.span)
-                            .hint("say why the printed formula mixes dimensions"),
-                    );
-                }
-                if self.departure_spans.insert(e.span) {
-                    self.departures.push(Departure { span: e.span, from, to: u.dim, reason: reason.value.clone() });
-                }
-                Some(Val { ty: Ty::Num(u.dim), ..v })
+                self.departure(v, expr, unit, reason, e.span)
             }
         }
+    }
+
+    fn unary_val(&mut self, op: UnOp, v: Val, span: Span, arg: Span) -> Option<Val> {
+        match op {
+            UnOp::Neg => {
+                if v.ty == Ty::Bool {
+                    self.error(mismatch("E0301", "`-` needs a number", span, &v.ty, None));
+                    return None;
+                }
+                Some(self.un(Un::Neg, v, v.ty))
+            }
+            UnOp::Not => {
+                if v.ty != Ty::Bool {
+                    self.error(mismatch("E0302", "`not` needs a condition (bool)", arg, &v.ty, None));
+                    return None;
+                }
+                Some(self.un(Un::Not, v, Ty::Bool))
+            }
+        }
+    }
+
+    fn if_expr(&mut self, c: &Expr, t: &Expr, f: &Expr, scope: &Scope) -> Option<Val> {
+        let cv = self.expr(c, scope);
+        let tv = self.expr(t, scope);
+        let fv = self.expr(f, scope);
+        let (cv, tv, fv) = (cv?, tv?, fv?);
+        if cv.ty.array_len().is_some() {
+            self.error(super::array::condition_on_array(c.span, &cv.ty));
+            return None;
+        }
+        if tv.ty.array_len().is_some() || fv.ty.array_len().is_some() {
+            return self.map2(tv, fv, t.span.to(f.span), |b, x, y| b.if_val(cv, x, y, c, t, f));
+        }
+        self.if_val(cv, tv, fv, c, t, f)
+    }
+
+    fn if_val(&mut self, cv: Val, tv: Val, fv: Val, c: &Expr, t: &Expr, f: &Expr) -> Option<Val> {
+        if cv.ty != Ty::Bool {
+            self.error(mismatch("E0303", "the condition of `if` must be a comparison or bool", c.span, &cv.ty, None));
+            return None;
+        }
+        let ty = match unify(&tv.ty, &fv.ty) {
+            Some(t) => t,
+            None => {
+                self.error(
+                    Diagnostic::error("E0304", "the branches of `if` have different dimensions")
+                        .at(t.span)
+                        .label(format!("this is {}", tv.ty.show()))
+                        .note(f.span, format!("this is {}", fv.ty.show()))
+                        .hint("both branches must have the same unit dimension"),
+                );
+                return None;
+            }
+        };
+        Some(self.select(cv, tv, fv, ty))
+    }
+
+    fn departure(&mut self, v: Val, expr: &Expr, unit: &UnitExpr, reason: &ast::Str, span: Span) -> Option<Val> {
+        let u = self.unit(unit)?;
+        if v.ty == Ty::Bool {
+            self.error(mismatch(
+                "E0308",
+                "a condition cannot be departed to a quantity",
+                expr.span,
+                &v.ty,
+                Some("departures relabel the dimension of a number"),
+            ));
+            return None;
+        }
+        if u.scale != 1.0 || u.offset != 0.0 {
+            let why = if u.offset != 0.0 { "this unit has an offset".to_string() } else { format!("this unit has scale {}", u.scale) };
+            self.error(
+                Diagnostic::error("E0305", "a departure must name a coherent SI unit")
+                    .at(unit.span)
+                    .label(why)
+                    .hint("departures relabel a dimension without converting the value: use m, kg, s, N, W, J, 1, ..."),
+            );
+            return None;
+        }
+        let from = v.ty.dim().unwrap_or(Dim::NONE);
+        if from == u.dim {
+            self.error(
+                Diagnostic::error("E0306", "this departure changes nothing")
+                    .at(span)
+                    .label(format!("the expression already is {}", u.dim))
+                    .hint("remove `as ... because ...`: departures are for real dimension mismatches only"),
+            );
+        }
+        if reason.value.trim().is_empty() {
+            self.error(
+                Diagnostic::error("E0307", "a departure needs a reason")
+                    .at(reason.span)
+                    .hint("say why the printed formula mixes dimensions"),
+            );
+        }
+        if self.departure_spans.insert(span) {
+            self.departures.push(Departure { span, from, to: u.dim, reason: reason.value.clone() });
+        }
+        Some(Val { ty: Ty::Num(u.dim), ..v })
     }
 
     fn lookup(&mut self, parts: &[Ident], scope: &Scope, span: Span) -> Option<Val> {
@@ -507,6 +620,13 @@ impl Builder {
         let av = self.expr(a, scope);
         let bv = self.expr(b, scope);
         let (av, bv) = (av?, bv?);
+        if av.ty.array_len().is_some() || bv.ty.array_len().is_some() {
+            return self.map2(av, bv, span, |me, x, y| me.binary_val(op, x, y, a, b, span));
+        }
+        self.binary_val(op, av, bv, a, b, span)
+    }
+
+    fn binary_val(&mut self, op: BinOp, av: Val, bv: Val, a: &Expr, b: &Expr, span: Span) -> Option<Val> {
         use BinOp::*;
         match op {
             And | Or => {
@@ -659,8 +779,12 @@ impl Builder {
             return self.call_function(&f, args, scope, span);
         }
         let vals: Vec<Option<Val>> = args.iter().map(|a| self.expr(a, scope)).collect();
+        if super::array::is_array_function(&name, &vals) {
+            let vals: Vec<Val> = vals.into_iter().collect::<Option<Vec<_>>>()?;
+            return self.array_function(&name, &vals, args, span);
+        }
         let Some(info) = builtin(&name) else {
-            let all: Vec<String> = BUILTINS.iter().map(|b| b.0.to_string()).collect();
+            let all: Vec<String> = builtin_names().into_iter().map(str::to_string).collect();
             let mut d =
                 Diagnostic::error("E0323", format!("unknown function `{name}`")).at(callee[0].span.to(callee[callee.len() - 1].span));
             d = match closest(&name, all.iter()) {
@@ -671,6 +795,13 @@ impl Builder {
             return None;
         };
         let vals: Vec<Val> = vals.into_iter().collect::<Option<Vec<_>>>()?;
+        if vals.iter().any(|v| v.ty.array_len().is_some()) {
+            return self.map_n(&vals, span, |me, xs| me.builtin_val(info, xs, args, span));
+        }
+        self.builtin_val(info, &vals, args, span)
+    }
+
+    fn builtin_val(&mut self, info: (&'static str, F), vals: &[Val], args: &[Expr], span: Span) -> Option<Val> {
         let (fname, kind) = (info.0, info.1);
         let want = match kind {
             F::Un(..) | F::IsNan => 1,
@@ -764,7 +895,7 @@ impl Builder {
     }
 }
 
-fn unify(a: &Ty, b: &Ty) -> Option<Ty> {
+pub(super) fn unify(a: &Ty, b: &Ty) -> Option<Ty> {
     match (a, b) {
         (Ty::Zero, Ty::Zero) => Some(Ty::Zero),
         (Ty::Zero, t @ Ty::Num(_)) | (t @ Ty::Num(_), Ty::Zero) => Some(*t),
@@ -792,7 +923,7 @@ pub fn fits(t: &Ty, want: &Dim) -> bool {
     match t {
         Ty::Zero => true,
         Ty::Num(d) => d == want,
-        Ty::Bool => false,
+        Ty::Bool | Ty::Arr(..) => false,
     }
 }
 
@@ -800,7 +931,7 @@ pub fn show_ty(t: &Ty) -> String {
     t.show()
 }
 
-fn mismatch(code: &'static str, msg: &str, span: Span, found: &Ty, hint: Option<&str>) -> Diagnostic {
+pub(super) fn mismatch(code: &'static str, msg: &str, span: Span, found: &Ty, hint: Option<&str>) -> Diagnostic {
     let d = Diagnostic::error(code, msg.to_string()).at(span).label(format!("this is {}", found.show()));
     match hint {
         Some(h) => d.hint(h.to_string()),
@@ -891,5 +1022,5 @@ pub fn is_builtin(name: &str) -> bool {
 }
 
 pub fn builtin_names() -> Vec<&'static str> {
-    BUILTINS.iter().map(|b| b.0).collect()
+    BUILTINS.iter().map(|b| b.0).chain(super::array::ARRAY_FUNCTIONS.iter().map(|f| f.0)).collect()
 }

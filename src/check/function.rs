@@ -4,9 +4,11 @@
 
 use std::collections::HashMap;
 
-use super::expr::{arity, fits, is_builtin, plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
+use super::array::{fits_decl, retyped, show_decl};
+use super::expr::{arity, is_builtin, plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{self, Expr};
+use crate::units::Unit;
 
 /// How deep user functions may call each other (each call is inlined).
 const MAX_CALL_DEPTH: usize = 32;
@@ -55,24 +57,68 @@ impl Builder {
             );
             return None;
         }
+        let mut units = Vec::with_capacity(f.params.len());
+        for (pname, unit) in &f.params {
+            units.push((pname, unit, self.unit(unit)?));
+        }
+        // Array arguments for parameters declared as single numbers map the function over
+        // the arrays' elements (a single number is passed to every element's call).
+        let mapped: Vec<Val> =
+            units.iter().zip(&vals).filter(|((_, unit, _), v)| unit.shape.is_none() && v.ty.array_len().is_some()).map(|(_, v)| *v).collect();
+        if mapped.is_empty() {
+            return self.bind_and_inline(f, &units, &vals, args);
+        }
+        let n = self.common_length(&mapped, span)?;
+        let columns: Vec<Vec<Val>> = units
+            .iter()
+            .zip(&vals)
+            .map(|((_, unit, _), v)| if unit.shape.is_none() && v.ty.array_len().is_some() { self.elements(v) } else { vec![*v; n as usize] })
+            .collect();
+        let mut items = Vec::with_capacity(n as usize);
+        for i in 0..n as usize {
+            let row: Vec<Val> = columns.iter().map(|c| c[i]).collect();
+            let v = self.bind_and_inline(f, &units, &row, args)?;
+            if v.ty.array_len().is_some() {
+                self.error(
+                    Diagnostic::error("E0365", format!("`{name}` returns an array, so it cannot be mapped over an array"))
+                        .at(span)
+                        .hint("a function mapped element by element must return one number per element"),
+                );
+                return None;
+            }
+            items.push(v);
+        }
+        self.make_array(items, span)
+    }
+
+    /// One call: the parameters bound to `vals` (checked against their declared types), the
+    /// body inlined.
+    fn bind_and_inline(
+        &mut self,
+        f: &ast::Function,
+        units: &[(&ast::Ident, &ast::UnitExpr, Unit)],
+        vals: &[Val],
+        args: &[Expr],
+    ) -> Option<Val> {
+        let name = &f.name.name;
         let mut body_scope = Scope { what: "function parameter", ..Scope::default() };
-        for ((pname, unit), (v, a)) in f.params.iter().zip(vals.iter().zip(args)) {
-            let u = self.unit(unit)?;
-            plain_zero_in_offset_unit(self, &v.ty, &u, a.span, unit.span);
-            if !fits(&v.ty, &u.dim) {
+        for ((pname, unit, u), (v, a)) in units.iter().zip(vals.iter().zip(args)) {
+            plain_zero_in_offset_unit(self, &v.ty, u, a.span, unit.span);
+            if !fits_decl(&v.ty, &u.dim, unit.shape) {
+                let declared = show_decl(&u.dim, unit.shape);
                 self.error(
                     Diagnostic::error(
                         "E0340",
-                        format!("parameter `{}` of `{name}` is {}, the argument is {}", pname.name, u.dim, show_ty(&v.ty)),
+                        format!("parameter `{}` of `{name}` is {declared}, the argument is {}", pname.name, show_ty(&v.ty)),
                     )
                     .at(a.span)
                     .label(format!("this is {}", show_ty(&v.ty)))
-                    .note(unit.span, format!("declared {}", u.dim))
+                    .note(unit.span, format!("declared {declared}"))
                     .hint("convert the argument, or if the mismatch is deliberate write `(...) as UNIT because \"reason\"`"),
                 );
                 return None;
             }
-            body_scope.locals.insert(pname.name.clone(), Val { ty: Ty::Num(u.dim), ..*v });
+            body_scope.locals.insert(pname.name.clone(), retyped(*v, u.dim));
         }
         self.body(f, &body_scope)
     }
@@ -85,19 +131,20 @@ impl Builder {
         self.calls.pop();
         let body = body?;
         let ret = self.unit(&f.ret)?;
-        if !fits(&body.ty, &ret.dim) {
+        if !fits_decl(&body.ty, &ret.dim, f.ret.shape) {
+            let declared = show_decl(&ret.dim, f.ret.shape);
             self.error(
                 Diagnostic::error(
                     "E0341",
-                    format!("function `{}` is declared {} but its body is {}", f.name.name, ret.dim, show_ty(&body.ty)),
+                    format!("function `{}` is declared {declared} but its body is {}", f.name.name, show_ty(&body.ty)),
                 )
                 .at(f.body.span)
                 .label(format!("this is {}", show_ty(&body.ty)))
-                .note(f.ret.span, format!("declared {}", ret.dim)),
+                .note(f.ret.span, format!("declared {declared}")),
             );
             return None;
         }
-        Some(Val { ty: Ty::Num(ret.dim), ..body })
+        Some(retyped(body, ret.dim))
     }
 
     /// Checks a function on its own, every parameter an unknown value of its declared unit
@@ -122,11 +169,26 @@ impl Builder {
             );
             return;
         }
+        // A parameter of any length is checked at each call, where its length is known.
+        if f.params.iter().any(|(_, u)| u.shape == Some(None)) {
+            return;
+        }
         let mut args = Vec::new();
         for (p, unit) in &f.params {
             let Some(u) = self.unit(unit) else { return };
-            let s = self.input_slot(&p.name, Var::Step);
-            args.push(Val { ty: Ty::Num(u.dim), var: Var::Step, op: Operand::Slot(s) });
+            let mut unknown = || {
+                let s = self.input_slot(&p.name, Var::Step);
+                Val { ty: Ty::Num(u.dim), var: Var::Step, op: Operand::Slot(s) }
+            };
+            let v = match unit.shape {
+                Some(Some(n)) => {
+                    let items: Vec<Val> = (0..n).map(|_| unknown()).collect();
+                    let Some(v) = self.make_array(items, p.span) else { return };
+                    v
+                }
+                _ => unknown(),
+            };
+            args.push(v);
         }
         // Bind the unknowns directly (no argument expressions to check).
         let mut body_scope = Scope { what: "function parameter", ..Scope::default() };

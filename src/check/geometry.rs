@@ -270,6 +270,18 @@ pub fn compile(b: &mut Builder, g: &GeometryDef, scope: &Scope, design_inputs: &
             sc.poisoned.insert(p.name.name.clone());
             continue;
         }
+        if v.ty.array_len().is_some() && design_inputs.contains(&p.name.name) {
+            b.error(
+                Diagnostic::error(
+                    "E0361",
+                    format!("parameter `{}` is an array ({}); a sweep varies single numbers", p.name.name, v.ty.show()),
+                )
+                .at(p.value.span)
+                .hint("vary a number the array is computed from instead (`r = linspace(0.1 * R, R, 11)`, then `vary R = ...`)"),
+            );
+            sc.poisoned.insert(p.name.name.clone());
+            continue;
+        }
         let v = if design_inputs.contains(&p.name.name) {
             let s = b.input_slot(&format!("geometry.{}", p.name.name), Var::Design);
             b.init[s as usize] = v.const_value().unwrap_or(f64::NAN);

@@ -12,7 +12,7 @@ use petgraph::graph::{DiGraph, NodeIndex};
 
 use crate::check::expr::Scope;
 use crate::diag::{Diagnostic, Span};
-use crate::syntax::ast::{Expr, ExprKind};
+use crate::syntax::ast::{self, Expr, ExprKind};
 
 /// One named node: what it is called, where it is declared, and which nodes it reads.
 #[derive(Clone, Debug)]
@@ -135,6 +135,26 @@ pub fn refs(e: &Expr, out: &mut Vec<(String, Span)>) {
         }
         ExprKind::Departure { expr, .. } => refs(expr, out),
         ExprKind::Number { .. } | ExprKind::Bool(_) => {}
+        ExprKind::Array(items) => items.iter().for_each(|a| refs(a, out)),
+        ExprKind::Index(a, i) => {
+            refs(a, out);
+            refs(i, out);
+        }
+        ExprKind::Solve(s) => {
+            match &s.method {
+                ast::SolveMethod::Bracket(lo, hi) => {
+                    refs(lo, out);
+                    refs(hi, out);
+                }
+                ast::SolveMethod::Newton(g) => refs(g, out),
+            }
+            s.tol.iter().chain(&s.max_iter).for_each(|e| refs(e, out));
+            // The unknown is bound inside the equation only.
+            let mut inner = Vec::new();
+            refs(&s.lhs, &mut inner);
+            refs(&s.rhs, &mut inner);
+            out.extend(inner.into_iter().filter(|(n, _)| *n != s.var.name));
+        }
     }
 }
 

@@ -22,6 +22,7 @@ use crate::loader::World;
 use crate::syntax::ast;
 use crate::units::Dim;
 
+pub mod array;
 pub mod expr;
 mod function;
 pub mod geometry;
@@ -30,6 +31,7 @@ pub mod mission;
 pub mod model;
 pub mod model_fn;
 pub mod pipeline;
+pub mod solve;
 pub mod study;
 pub mod sweep;
 

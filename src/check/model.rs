@@ -3,7 +3,8 @@
 
 use std::collections::{HashMap, HashSet};
 
-use crate::check::expr::{fits, plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
+use crate::check::array::{fits_decl, retyped, show_decl};
+use crate::check::expr::{plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{self, Expr, ModelMember};
 use crate::units::Dim;
@@ -15,16 +16,19 @@ pub fn declared_let(b: &mut Builder, name: &ast::Ident, unit: Option<&ast::UnitE
     let Some(u) = unit else { return Some(v) };
     let Some(un) = b.unit(u) else { return Some(v) };
     plain_zero_in_offset_unit(b, &v.ty, &un, value.span, u.span);
-    if !fits(&v.ty, &un.dim) {
+    if !fits_decl(&v.ty, &un.dim, u.shape) {
         b.error(
-            Diagnostic::error("E0426", format!("`{}` is declared {} but its value is {}", name.name, un.dim, show_ty(&v.ty)))
-                .at(value.span)
-                .label(format!("this is {}", show_ty(&v.ty)))
-                .note(u.span, "declared here"),
+            Diagnostic::error(
+                "E0426",
+                format!("`{}` is declared {} but its value is {}", name.name, show_decl(&un.dim, u.shape), show_ty(&v.ty)),
+            )
+            .at(value.span)
+            .label(format!("this is {}", show_ty(&v.ty)))
+            .note(u.span, "declared here"),
         );
         return None;
     }
-    Some(Val { ty: Ty::Num(un.dim), ..v })
+    Some(retyped(v, un.dim))
 }
 
 /// Inlines a model module: binds inputs, compiles its definitions, returns its outputs. An
@@ -97,7 +101,7 @@ struct Inliner<'a, 'm> {
     /// Each input's binding: the first, when an input is bound twice (E0431).
     bound_to: HashMap<&'a str, &'a (ast::Ident, Val)>,
     scope: Scope,
-    declared_out: HashMap<String, (Dim, Span)>,
+    declared_out: HashMap<String, (Dim, Span, Option<Option<u32>>)>,
     declared_order: Vec<String>,
     /// Outputs declared in `degC`/`degF`: a plain 0 assigned to one is E0332.
     offset_out: HashMap<String, (crate::units::Unit, Span)>,
@@ -169,20 +173,21 @@ impl<'a, 'm> Inliner<'a, 'm> {
         match (self.bound_to.get(name.name.as_str()).copied(), default) {
             (Some((n, v)), _) => {
                 plain_zero_in_offset_unit(b, &v.ty, &u, n.span, unit.span);
-                if !fits(&v.ty, &u.dim) {
+                if !fits_decl(&v.ty, &u.dim, unit.shape) {
+                    let declared = show_decl(&u.dim, unit.shape);
                     b.error(
                         Diagnostic::error(
                             "E0422",
-                            format!("input `{}` of `{model}` expects {}, the binding is {}", name.name, u.dim, show_ty(&v.ty)),
+                            format!("input `{}` of `{model}` expects {declared}, the binding is {}", name.name, show_ty(&v.ty)),
                         )
                         .at(n.span)
                         .label(format!("bound to {}", show_ty(&v.ty)))
-                        .note(unit.span, format!("declared {}", u.dim))
+                        .note(unit.span, format!("declared {declared}"))
                         .hint("convert the bound value, or if the mismatch is deliberate write `(...) as UNIT because \"reason\"`"),
                     );
                     return None;
                 }
-                Some(Val { ty: Ty::Num(u.dim), ..*v })
+                Some(retyped(*v, u.dim))
             }
             (None, Some(_)) if self.varied.contains_key(&name.name) => {
                 Some(Val { ty: Ty::Num(u.dim), var: Var::Design, op: Operand::Slot(self.varied[&name.name]) })
@@ -190,17 +195,22 @@ impl<'a, 'm> Inliner<'a, 'm> {
             (None, Some(def)) => {
                 let v = b.expr(def, &Scope { what: "model", ..Scope::default() })?;
                 plain_zero_in_offset_unit(b, &v.ty, &u, def.span, unit.span);
-                if !fits(&v.ty, &u.dim) {
+                if !fits_decl(&v.ty, &u.dim, unit.shape) {
                     b.error(
                         Diagnostic::error(
                             "E0423",
-                            format!("the default of input `{}` is {}, declared {}", name.name, show_ty(&v.ty), u.dim),
+                            format!(
+                                "the default of input `{}` is {}, declared {}",
+                                name.name,
+                                show_ty(&v.ty),
+                                show_decl(&u.dim, unit.shape)
+                            ),
                         )
                         .at(def.span),
                     );
                     return None;
                 }
-                Some(Val { ty: Ty::Num(u.dim), ..v })
+                Some(retyped(v, u.dim))
             }
             (None, None) => {
                 b.error(
@@ -223,7 +233,7 @@ impl<'a, 'm> Inliner<'a, 'm> {
         if u.offset != 0.0 {
             self.offset_out.insert(name.name.clone(), (u, unit.span));
         }
-        if self.declared_out.insert(name.name.clone(), (u.dim, name.span)).is_some() {
+        if self.declared_out.insert(name.name.clone(), (u.dim, name.span, unit.shape)).is_some() {
             self.b.error(Diagnostic::error("E0425", format!("output `{}` is declared twice", name.name)).at(name.span));
         } else {
             self.declared_order.push(name.name.clone());
@@ -237,7 +247,7 @@ impl<'a, 'm> Inliner<'a, 'm> {
 
     fn assign(&mut self, name: &ast::Ident, value: &Expr) -> Option<Val> {
         let model = &self.model.id.name;
-        let Some(&(dim, declared)) = self.declared_out.get(&name.name) else {
+        let Some(&(dim, declared, shape)) = self.declared_out.get(&name.name) else {
             let msg = if self.input_set.contains(name.name.as_str()) {
                 format!("`{}` is an input of `{model}` and cannot be assigned", name.name)
             } else {
@@ -255,12 +265,13 @@ impl<'a, 'm> Inliner<'a, 'm> {
         if let Some((u, at)) = self.offset_out.get(&name.name) {
             plain_zero_in_offset_unit(b, &v.ty, u, value.span, *at);
         }
-        if !fits(&v.ty, &dim) {
+        if !fits_decl(&v.ty, &dim, shape) {
+            let want = show_decl(&dim, shape);
             b.error(
-                Diagnostic::error("E0428", format!("output `{}` is declared {} but is assigned {}", name.name, dim, show_ty(&v.ty)))
+                Diagnostic::error("E0428", format!("output `{}` is declared {want} but is assigned {}", name.name, show_ty(&v.ty)))
                     .at(value.span)
                     .label(format!("this is {}", show_ty(&v.ty)))
-                    .note(declared, format!("declared {dim}"))
+                    .note(declared, format!("declared {want}"))
                     .hint("fix the formula, or if the printed model really mixes dimensions write `(...) as UNIT because \"reason\"`"),
             );
             return None;
@@ -269,7 +280,7 @@ impl<'a, 'm> Inliner<'a, 'm> {
             b.error(Diagnostic::error("E0429", format!("output `{}` is assigned twice", name.name)).at(name.span));
             return None; // and not defined a second time (no E0421 on top)
         }
-        let v = Val { ty: Ty::Num(dim), ..v };
+        let v = retyped(v, dim);
         self.outputs.insert(name.name.clone(), v);
         Some(v)
     }
@@ -297,15 +308,34 @@ impl<'a, 'm> Inliner<'a, 'm> {
 /// the diagnostics and departures.
 pub fn check_alone(model: &ast::Model, b: &mut Builder) {
     let mut binds = Vec::new();
+    let mut any_length = false;
     for m in &model.members {
         if let ModelMember::Input { name, unit, default: None } = m {
             if let Some(u) = b.unit(unit) {
-                let s = b.input_slot(&name.name, Var::Step);
-                binds.push((name.clone(), Val { ty: Ty::Num(u.dim), var: Var::Step, op: Operand::Slot(s) }));
+                let mut unknown = || {
+                    let s = b.input_slot(&name.name, Var::Step);
+                    Val { ty: Ty::Num(u.dim), var: Var::Step, op: Operand::Slot(s) }
+                };
+                let v = match unit.shape {
+                    None => unknown(),
+                    Some(Some(n)) => {
+                        let items: Vec<Val> = (0..n).map(|_| unknown()).collect();
+                        let Some(v) = b.array_of(items, name.span) else { continue };
+                        v
+                    }
+                    Some(None) => {
+                        any_length = true;
+                        continue;
+                    }
+                };
+                binds.push((name.clone(), v));
             }
         }
     }
-    inline(b, model, &binds, model.id.span, &HashMap::new());
+    // An input of any length is known only where the model is used: it is checked there.
+    if !any_length {
+        inline(b, model, &binds, model.id.span, &HashMap::new());
+    }
     // The model's own functions, each on its own (with the others callable).
     let outer = b.functions.clone();
     for member in &model.members {

@@ -51,7 +51,13 @@ impl ModelFn {
         }
         let [design, leg, step] = std::mem::take(&mut b.code);
         debug_assert!(leg.is_empty() && step.is_empty());
-        Ok(ModelFn { init: b.init.clone(), code: Code::new(design), inputs: slots, outputs, atmospheres: b.atmospheres })
+        Ok(ModelFn {
+            init: b.init.clone(),
+            code: Code::with_solves(design, b.solve_table()),
+            inputs: slots,
+            outputs,
+            atmospheres: b.atmospheres,
+        })
     }
 
     /// The outputs (SI, declaration order) at the given input values (SI).

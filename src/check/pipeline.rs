@@ -60,6 +60,8 @@ pub struct Program {
     pub op_spans: [Vec<Option<Span>>; 3],
     /// Constant slots that hold a non-finite value, with the expression that folded to it.
     pub nonfinite_consts: Vec<(u32, Span)>,
+    /// The solves that run, with their status slots, so a failure is reported where it is.
+    pub solve_sites: Vec<crate::check::expr::SolveSite>,
     /// Slot of each leg quantity, in [`LEG_FIELDS`] then [`LEG_FLAGS`] order.
     pub leg_slots: Vec<u32>,
     pub states: Vec<StateSpec>,
@@ -517,11 +519,21 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         } else {
             let v = self.b.expr(value, &self.scope)?;
             let Some(d) = (match v.ty {
-                Ty::Bool => None,
+                Ty::Bool | Ty::Arr(..) => None,
                 Ty::Zero => Some(Dim::NONE),
                 Ty::Num(d) => Some(d),
             }) else {
-                self.b.error(Diagnostic::error("E0449", "an output must be a number").at(value.span));
+                let hint = if v.ty == Ty::Bool {
+                    "outputs are numbers: `if CONDITION then 1 else 0` counts a condition"
+                } else {
+                    "an output reduces one number per step: reduce an array first (`sum(a)`, `max(a)`) or take an element (`a[0]`)"
+                };
+                self.b.error(
+                    Diagnostic::error("E0449", "an output must be a number")
+                        .at(value.span)
+                        .label(format!("this is {}", v.ty.show()))
+                        .hint(hint),
+                );
                 return None;
             };
             let d = if reduction == Reduction::Integral { d.mul(&Dim::base(2)).unwrap_or(d) } else { d };
@@ -590,7 +602,8 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
     fn finish(mut self, g: &GeometryDef, design_inputs: Vec<(String, u32)>) -> (Program, Vec<Departure>) {
         let [design_code, leg_code, mut step_code] = std::mem::take(&mut self.b.code);
         let [design_spans, leg_spans, mut step_spans] = std::mem::take(&mut self.b.spans);
-        fold_negated_rates(&mut self.states, &design_code, &leg_code, (&mut step_code, &mut step_spans), &self.outputs);
+        let solves = self.b.solve_table();
+        fold_negated_rates(&mut self.states, &design_code, &leg_code, (&mut step_code, &mut step_spans), &self.outputs, &solves);
         // Slots read outside a code list (by another list, outputs, rates, states) stay stored.
         let mut outside = HashMap::<u32, usize>::new();
         for o in &self.outputs {
@@ -602,7 +615,8 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
                 *outside.entry(r).or_default() += 1;
             }
         }
-        let lane_code = [Code::new(design_code.clone()), Code::new(leg_code.clone()), Code::new(step_code.clone())];
+        let lane = |ops: &Vec<Op>| Code::with_solves(ops.clone(), Arc::clone(&solves));
+        let lane_code = [lane(&design_code), lane(&leg_code), lane(&step_code)];
         let lists = [&design_code, &leg_code, &step_code];
         let fused: Vec<Code> = (0..3)
             .map(|k| {
@@ -610,13 +624,13 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
                 for (j, l) in lists.iter().enumerate() {
                     if j != k {
                         for op in l.iter() {
-                            for r in crate::vm::reads(op) {
+                            for r in crate::vm::reads(op, &solves) {
                                 *other.entry(r).or_default() += 1;
                             }
                         }
                     }
                 }
-                crate::vm::fuse(lists[k].clone(), &|s| other.get(&s).copied().unwrap_or(0))
+                crate::vm::fuse(lists[k].clone(), &solves, &|s| other.get(&s).copied().unwrap_or(0))
             })
             .collect();
         let Ok([design_code, leg_code, step_code]): Result<[Code; 3], _> = fused.try_into() else { unreachable!("three code lists") };
@@ -630,6 +644,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             lane_code,
             op_spans: [design_spans, leg_spans, step_spans],
             nonfinite_consts: std::mem::take(&mut self.b.nonfinite_consts),
+            solve_sites: std::mem::take(&mut self.b.solve_sites),
             leg_slots: self.leg_slots,
             states: self.states.into_iter().map(|s| s.0).collect(),
             outputs: self.outputs,
@@ -651,10 +666,11 @@ fn fold_negated_rates(
     leg: &[Op],
     (step, step_spans): (&mut Vec<Op>, &mut Vec<Option<Span>>),
     outputs: &[OutputSpec],
+    solves: &[crate::vm::Solve],
 ) {
     let mut reads: HashMap<u32, usize> = HashMap::new();
     for op in design.iter().chain(leg.iter()).chain(step.iter()) {
-        for r in crate::vm::reads(op) {
+        for r in crate::vm::reads(op, solves) {
             *reads.entry(r).or_default() += 1;
         }
     }

@@ -148,6 +148,9 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<SweepPlan> {
     let names: Vec<String> = sw.vary.iter().map(|v| v.name.name.clone()).collect();
     let mut post = cx.builder();
     let params = geometry::compile(&mut post, &geo, &cx.geometry_scope(), &names);
+    // What only the sweep's compile finds (a varied parameter that cannot vary) is said
+    // before the sweep stops on the errors below.
+    cx.absorb(std::mem::take(&mut post.diags), std::mem::take(&mut post.departures));
     let vary = vary_specs(cx, &mut b, sw, pipe, &geo, &params);
     let sampling = sampling(&mut b, sw);
     cx.absorb(std::mem::take(&mut b.diags), std::mem::take(&mut b.departures));
@@ -184,8 +187,8 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<SweepPlan> {
         sampling,
         points,
         post_init: post.init.clone(),
-        post_design: Code::new(pd),
-        post_results: Code::new(pr),
+        post_design: Code::with_solves(pd, post.solve_table()),
+        post_results: Code::with_solves(pr, post.solve_table()),
         post_inputs,
         post_mission_slots: results.mission_slots,
         records: results.records,
@@ -305,6 +308,9 @@ fn vary_specs(
             }
         } else {
             let Some(def) = params.get(&v.name.name) else {
+                if geo.params.iter().any(|p| p.name.name == v.name.name) {
+                    continue; // the parameter failed to compile, and that error is reported
+                }
                 let names: Vec<String> = geo.params.iter().map(|p| p.name.name.clone()).collect();
                 let mut d = Diagnostic::error("E0607", format!("geometry `{}` has no parameter `{}` to vary", geo.name, v.name.name))
                     .at(v.name.span);
@@ -523,7 +529,7 @@ fn post_results(
         let Some(dim) = (match v.ty {
             Ty::Num(d) => Some(d),
             Ty::Zero => Some(Dim::NONE),
-            Ty::Bool => None,
+            Ty::Bool | Ty::Arr(..) => None,
         }) else {
             post.error(Diagnostic::error("E0615", format!("`{name}` must be a number")).at(e.span));
             return None;
@@ -662,6 +668,15 @@ fn writes_a_unit(e: &Expr) -> bool {
         ExprKind::Binary(_, a, b) => writes_a_unit(a) || writes_a_unit(b),
         ExprKind::If(c, t, f) => writes_a_unit(c) || writes_a_unit(t) || writes_a_unit(f),
         ExprKind::Departure { .. } => true,
+        ExprKind::Array(items) => items.iter().any(writes_a_unit),
+        ExprKind::Index(a, i) => writes_a_unit(a) || writes_a_unit(i),
+        ExprKind::Solve(s) => {
+            let ends = match &s.method {
+                ast::SolveMethod::Bracket(lo, hi) => writes_a_unit(lo) || writes_a_unit(hi),
+                ast::SolveMethod::Newton(g) => writes_a_unit(g),
+            };
+            ends || writes_a_unit(&s.lhs) || writes_a_unit(&s.rhs)
+        }
     }
 }
 

@@ -210,6 +210,9 @@ pub struct GeometryRef {
 pub struct UnitExpr {
     pub kind: UnitKind,
     pub span: Span,
+    /// In a declaration, an array of values in this unit: `Some(Some(n))` for `UNIT[n]`,
+    /// `Some(None)` for `UNIT[]` (any length). None for one number.
+    pub shape: Option<Option<u32>>,
 }
 
 #[derive(Clone, Debug)]
@@ -303,6 +306,32 @@ pub enum ExprKind {
         unit: UnitExpr,
         reason: Str,
     },
+    /// `solve x in [lo, hi]: lhs = rhs` or `solve x from guess: lhs = rhs`.
+    Solve(Box<Solve>),
+    /// `[a, b, c]`.
+    Array(Vec<Expr>),
+    /// `a[i]`.
+    Index(Box<Expr>, Box<Expr>),
+}
+
+/// A root of `lhs = rhs` in the unknown `var`, which only the equation sees.
+#[derive(Clone, Debug)]
+pub struct Solve {
+    pub var: Ident,
+    pub method: SolveMethod,
+    /// An absolute tolerance on the unknown, in its unit.
+    pub tol: Option<Expr>,
+    pub max_iter: Option<Expr>,
+    pub lhs: Expr,
+    pub rhs: Expr,
+}
+
+#[derive(Clone, Debug)]
+pub enum SolveMethod {
+    /// Brent's method between two ends whose residuals differ in sign.
+    Bracket(Expr, Expr),
+    /// Newton's method from a guess.
+    Newton(Expr),
 }
 
 /// Joins a dotted path for messages.

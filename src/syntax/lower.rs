@@ -5,6 +5,10 @@ use pest::iterators::Pair;
 
 use super::ast::*;
 use super::parse::{Rule, MAX_EXPR_DEPTH};
+
+/// The longest array a declaration may name (and `linspace` may make): arrays are unrolled
+/// into slots, so this bounds a program's size.
+pub const MAX_ARRAY_LEN: u32 = 100_000;
 use crate::diag::{shorten, Diagnostic, FileId, Span};
 use crate::units::Ratio;
 
@@ -218,9 +222,17 @@ impl Lower {
                 Rule::fn_param => {
                     let mut pi = x.into_inner();
                     let n = self.ident(pi.next()?);
-                    params.push((n, self.unit_expr(pi.next()?)));
+                    let mut u = self.unit_expr(pi.next()?);
+                    u.shape = pi.next().map(|s| self.shape(s));
+                    params.push((n, u));
                 }
                 Rule::unit_expr => ret = Some(self.unit_expr(x)),
+                Rule::shape => {
+                    let sh = self.shape(x);
+                    if let Some(r) = ret.as_mut() {
+                        r.shape = Some(sh);
+                    }
+                }
                 _ => body = Some(self.expr(x)),
             }
         }
@@ -241,11 +253,20 @@ impl Lower {
         let name = self.ident(it.next().unwrap());
         match rule {
             Rule::input_decl => {
-                let unit = self.unit_expr(it.next().unwrap());
-                let default = it.next().map(|e| self.expr(e));
+                let mut unit = self.unit_expr(it.next().unwrap());
+                let mut next = it.next();
+                if let Some(s) = next.clone().filter(|s| s.as_rule() == Rule::shape) {
+                    unit.shape = Some(self.shape(s));
+                    next = it.next();
+                }
+                let default = next.map(|e| self.expr(e));
                 ModelMember::Input { name, unit, default }
             }
-            Rule::output_decl => ModelMember::Output { name, unit: self.unit_expr(it.next().unwrap()) },
+            Rule::output_decl => {
+                let mut unit = self.unit_expr(it.next().unwrap());
+                unit.shape = it.next().map(|s| self.shape(s));
+                ModelMember::Output { name, unit }
+            }
             Rule::let_decl => {
                 let (unit, value) = self.opt_unit_then_expr(it);
                 ModelMember::Let { name, unit, value }
@@ -257,8 +278,13 @@ impl Lower {
     fn opt_unit_then_expr<'a>(&mut self, mut it: impl Iterator<Item = P<'a>>) -> (Option<UnitExpr>, Expr) {
         let a = it.next().unwrap();
         if a.as_rule() == Rule::unit_expr {
-            let u = self.unit_expr(a);
-            (Some(u), self.expr(it.next().unwrap()))
+            let mut u = self.unit_expr(a);
+            let mut next = it.next().unwrap();
+            if next.as_rule() == Rule::shape {
+                u.shape = Some(self.shape(next));
+                next = it.next().unwrap();
+            }
+            (Some(u), self.expr(next))
         } else {
             (None, self.expr(a))
         }
@@ -384,7 +410,7 @@ impl Lower {
                 while it.next().is_some() {
                     let rhs = self.unit_expr(it.next().unwrap());
                     let s = acc.span.to(rhs.span);
-                    acc = UnitExpr { kind: UnitKind::Div(Box::new(acc), Box::new(rhs)), span: s };
+                    acc = UnitExpr { kind: UnitKind::Div(Box::new(acc), Box::new(rhs)), span: s, shape: None };
                 }
                 acc
             }
@@ -394,7 +420,7 @@ impl Lower {
                 for rhs in it {
                     let rhs = self.unit_expr(rhs);
                     let s = acc.span.to(rhs.span);
-                    acc = UnitExpr { kind: UnitKind::Mul(Box::new(acc), Box::new(rhs)), span: s };
+                    acc = UnitExpr { kind: UnitKind::Mul(Box::new(acc), Box::new(rhs)), span: s, shape: None };
                 }
                 acc
             }
@@ -404,7 +430,7 @@ impl Lower {
                 for rhs in it {
                     let rhs = self.unit_expr(rhs);
                     let s = acc.span.to(rhs.span);
-                    acc = UnitExpr { kind: UnitKind::Div(Box::new(acc), Box::new(rhs)), span: s };
+                    acc = UnitExpr { kind: UnitKind::Div(Box::new(acc), Box::new(rhs)), span: s, shape: None };
                 }
                 acc
             }
@@ -418,7 +444,7 @@ impl Lower {
                         let txt: String = e.as_str().chars().filter(|c| *c != '(' && *c != ')').collect();
                         let ratio = parse_ratio(&txt);
                         match ratio {
-                            Some(r) => UnitExpr { kind: UnitKind::Pow(Box::new(base), r), span },
+                            Some(r) => UnitExpr { kind: UnitKind::Pow(Box::new(base), r), span, shape: None },
                             None => {
                                 self.errors.push(
                                     Diagnostic::error("E0101", format!("unit exponent `{}` is out of range", e.as_str())).at(self.span(&e)),
@@ -432,12 +458,12 @@ impl Lower {
             Rule::unit_atom => {
                 let inner = p.into_inner().next().unwrap();
                 match inner.as_rule() {
-                    Rule::unit_one => UnitExpr { kind: UnitKind::One, span },
-                    Rule::unit_symbol => UnitExpr { kind: UnitKind::Symbol(inner.as_str().to_string()), span },
+                    Rule::unit_one => UnitExpr { kind: UnitKind::One, span, shape: None },
+                    Rule::unit_symbol => UnitExpr { kind: UnitKind::Symbol(inner.as_str().to_string()), span, shape: None },
                     _ => self.unit_expr(inner),
                 }
             }
-            _ => UnitExpr { kind: UnitKind::One, span },
+            _ => UnitExpr { kind: UnitKind::One, span, shape: None },
         }
     }
 
@@ -503,6 +529,9 @@ impl Lower {
                 if first.as_rule() == Rule::binary {
                     return self.expr_d(first);
                 }
+                if first.as_rule() == Rule::solve_expr {
+                    return self.solve(first, span);
+                }
                 let (c, d1) = self.expr_d(first);
                 let (a, d2) = self.expr_d(it.next().unwrap());
                 let (b, d3) = self.expr_d(it.next().unwrap());
@@ -545,7 +574,32 @@ impl Lower {
                     }
                 }
             }
-            Rule::postfix => self.expr_d(p.into_inner().next().unwrap()),
+            Rule::postfix => {
+                let mut it = p.into_inner();
+                let (mut e, mut d) = self.expr_d(it.next().unwrap());
+                for ix in it {
+                    let is = self.span(&ix);
+                    let (i, di) = self.expr_d(ix.into_inner().next().unwrap());
+                    d = 1 + d.max(di);
+                    e = Expr { kind: ExprKind::Index(Box::new(e), Box::new(i)), span: span.to(is) };
+                    self.depth_check(&e, d);
+                }
+                (e, d)
+            }
+            Rule::array_lit => {
+                let mut d = 1;
+                let items = p
+                    .into_inner()
+                    .map(|x| {
+                        let (e, de) = self.expr_d(x);
+                        d = d.max(de + 1);
+                        e
+                    })
+                    .collect();
+                let out = Expr { kind: ExprKind::Array(items), span };
+                self.depth_check(&out, d);
+                (out, d)
+            }
             Rule::quantity => {
                 let mut it = p.into_inner();
                 let num = it.next().unwrap();
@@ -602,6 +656,62 @@ impl Lower {
             }
             _ => self.expr_d(p.into_inner().next().unwrap()),
         }
+    }
+
+    /// `[n]` or `[]` after a declared unit: the array's length, if given.
+    fn shape(&mut self, p: P) -> Option<u32> {
+        let n = p.into_inner().next()?;
+        let text = n.as_str();
+        match text.parse::<u32>() {
+            Ok(v) if (1..=MAX_ARRAY_LEN).contains(&v) => Some(v),
+            _ => {
+                self.errors.push(
+                    Diagnostic::error("E0105", format!("array length `{}` is not a whole number from 1 to {MAX_ARRAY_LEN}", shorten(text)))
+                        .at(self.span(&n))
+                        .hint("write `m[11]` for 11 values in metres, or `m[]` for any length"),
+                );
+                None
+            }
+        }
+    }
+
+    /// `solve x (in [lo, hi] | from guess) (tol t)? (maxiter n)?: lhs = rhs`.
+    fn solve(&mut self, p: P, span: Span) -> (Expr, usize) {
+        let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
+        let var = self.ident(it.next().unwrap());
+        let mut d = 1;
+        let mut sub = |me: &mut Self, x: P| {
+            let (e, de) = me.expr_d(x);
+            d = d.max(de + 1);
+            e
+        };
+        let how = it.next().unwrap();
+        let method = match how.as_rule() {
+            Rule::solve_bracket => {
+                let mut ends = how.into_inner().filter(|x| !is_kw(x.as_rule()));
+                let lo = sub(self, ends.next().unwrap());
+                let hi = sub(self, ends.next().unwrap());
+                SolveMethod::Bracket(lo, hi)
+            }
+            _ => {
+                let g = how.into_inner().find(|x| !is_kw(x.as_rule())).unwrap();
+                SolveMethod::Newton(sub(self, g))
+            }
+        };
+        let (mut tol, mut max_iter) = (None, None);
+        let mut rest: Vec<Expr> = Vec::new();
+        for x in it {
+            match x.as_rule() {
+                Rule::solve_tol => tol = Some(sub(self, x.into_inner().find(|y| !is_kw(y.as_rule())).unwrap())),
+                Rule::solve_maxiter => max_iter = Some(sub(self, x.into_inner().find(|y| !is_kw(y.as_rule())).unwrap())),
+                _ => rest.push(sub(self, x)),
+            }
+        }
+        let rhs = rest.pop().unwrap();
+        let lhs = rest.pop().unwrap();
+        let out = Expr { kind: ExprKind::Solve(Box::new(Solve { var, method, tol, max_iter, lhs, rhs })), span };
+        self.depth_check(&out, d);
+        (out, d)
     }
 
     /// Precedence climbing over the flat `unary (op unary)*` list, with explicit stacks.
@@ -718,5 +828,9 @@ fn is_kw(r: Rule) -> bool {
             | cost_kw
             | constraint_kw
             | rank_kw
+            | solve_kw
+            | from_kw
+            | tol_kw
+            | maxiter_kw
     )
 }

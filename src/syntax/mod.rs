@@ -1,7 +1,7 @@
 //! Front end: source text to syntax tree.
 
 pub mod ast;
-mod lower;
+pub mod lower;
 mod parse;
 
 use std::borrow::Cow;
