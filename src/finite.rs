@@ -126,7 +126,7 @@ fn reduction_name(r: Reduction) -> &'static str {
 
 /// The op that writes `slot`, if one does.
 fn writer(p: &Program, slot: u32) -> Option<At> {
-    (0..3).find_map(|k| p.lane_code[k].ops().iter().position(|op| vm::writes(op, p.lane_code[k].solves()).contains(&slot)).map(|i| (k, i)))
+    (0..3).find_map(|k| p.lane_code[k].ops().iter().position(|op| vm::writes(op, p.lane_code[k].tables()).contains(&slot)).map(|i| (k, i)))
 }
 
 /// Runs the case op by op, remembering for every non-finite value where it came from: an op
@@ -151,7 +151,7 @@ fn trace(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize) -> 
     };
     let run = |k: usize, slots: &mut Vec<f64>, origin: &mut Vec<Option<std::rc::Rc<Origin>>>| {
         for (i, op) in p.lane_code[k].ops().iter().enumerate() {
-            let solves = p.lane_code[k].solves();
+            let solves = p.lane_code[k].tables();
             let Some(v) = vm::eval(op, slots, atm, solves) else { continue };
             let d = op.dst() as usize;
             origin[d] = if v.is_finite() {

@@ -99,6 +99,89 @@ pub enum Op {
     CmpSelectR(Bin, u32, u32, u32, bool),
     /// `d = solve#i`: (i, d). Runs solve `i` of the code's table (see [`Solve`]).
     Solve(u32, u32),
+    /// `d = interp#i`: (i, d). Linear interpolation `i` of the code's table (see [`Interp`]).
+    Interp(u32, u32),
+}
+
+/// Tables for code without solves or interpolations.
+pub const NO_TABLES: Tables = Tables { solves: Vec::new(), interps: Vec::new() };
+
+/// The solves and interpolations a program's ops name by index.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tables {
+    pub solves: Vec<Solve>,
+    pub interps: Vec<Interp>,
+}
+
+/// Linear interpolation in a table of constants: 1-D over `xs` (`ys` empty), or bilinear
+/// over the grid `xs` x `ys` with `z[j * xs.len() + i]` at (xs[i], ys[j]). A point outside
+/// the table gives NaN and sets `status` (1: below, 2: above, in x; 3, 4: in y) with the
+/// point in `info`, so the run reports where it left the table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Interp {
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub z: Vec<f64>,
+    pub x: u32,
+    pub y: Option<u32>,
+    pub status: u32,
+    pub info: u32,
+}
+
+impl Interp {
+    fn max_slot(&self) -> u32 {
+        [self.x, self.y.unwrap_or(0), self.status, self.info].into_iter().fold(0, u32::max)
+    }
+
+    /// The value at (x, y), or the status code and the coordinate that left the table.
+    pub fn at(&self, x: f64, y: f64) -> Result<f64, (f64, f64)> {
+        let (i, fx) = segment(&self.xs, x).map_err(|c| (c, x))?;
+        if self.ys.is_empty() {
+            return Ok(lerp(self.z[i], self.z[i + 1], fx));
+        }
+        let (j, fy) = segment(&self.ys, y).map_err(|c| (c + 2.0, y))?;
+        let n = self.xs.len();
+        let lo = lerp(self.z[j * n + i], self.z[j * n + i + 1], fx);
+        let hi = lerp(self.z[(j + 1) * n + i], self.z[(j + 1) * n + i + 1], fx);
+        Ok(lerp(lo, hi, fy))
+    }
+
+    /// Runs the op on `get`'s slots: (value, status, info).
+    fn eval(&self, get: impl Fn(u32) -> f64) -> (f64, f64, f64) {
+        let (x, y) = (get(self.x), self.y.map_or(0.0, &get));
+        if x.is_nan() || y.is_nan() {
+            // A NaN coordinate came from elsewhere (and is traced there), not from the table.
+            return (f64::NAN, 0.0, 0.0);
+        }
+        match self.at(x, y) {
+            Ok(v) => (v, 0.0, 0.0),
+            Err((code, at)) => (f64::NAN, code, at),
+        }
+    }
+}
+
+/// The segment of the increasing `xs` holding `x` and the fraction along it; Err(1.0) below
+/// the first point, Err(2.0) above the last.
+fn segment(xs: &[f64], x: f64) -> Result<(usize, f64), f64> {
+    let n = xs.len();
+    if x < xs[0] {
+        return Err(1.0);
+    }
+    if x > xs[n - 1] {
+        return Err(2.0);
+    }
+    // The last point at or below x, kept inside so the segment has a right end.
+    let i = xs.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
+    Ok((i, (x - xs[i]) / (xs[i + 1] - xs[i])))
+}
+
+/// `a + f (b - a)`, exactly `a` at f = 0 and exactly `b` at f = 1.
+fn lerp(a: f64, b: f64, f: f64) -> f64 {
+    if f == 1.0 {
+        b
+    } else {
+        a + f * (b - a)
+    }
 }
 
 /// How a solve finds its root.
@@ -147,7 +230,7 @@ impl Solve {
     }
     fn max_slot(&self) -> u32 {
         let body = self.body.iter().chain(&self.lane_body).map(|op| match op {
-            Op::Solve(..) => op.dst(),
+            Op::Solve(..) | Op::Interp(..) => op.dst(),
             _ => op.max_slot_plain(),
         });
         body.chain(self.outer_reads())
@@ -155,7 +238,7 @@ impl Solve {
             .fold(0, u32::max)
     }
     /// Fuses the scalar body (the lane body stays unfused).
-    pub fn fuse_body(&mut self, table: &[Solve]) {
+    pub fn fuse_body(&mut self, table: &Tables) {
         let (residual, deriv) = (
             self.residual,
             match self.method {
@@ -185,12 +268,12 @@ impl Op {
             Op::Add(d, ..) | Op::Sub(d, ..) | Op::Mul(d, ..) | Op::Div(d, ..) | Op::Un(_, d, _) | Op::Bin(_, d, ..) => d,
             Op::Select(d, ..) | Op::Atmo(d, ..) | Op::CmpSelect(_, d, ..) | Op::CmpSelectR(_, d, ..) => d,
             Op::AddR(d, _) | Op::MulR(d, _) | Op::SubRC(d, _) | Op::SubCR(d, _) | Op::DivRC(d, _) | Op::DivCR(d, _) => d,
-            Op::SquareR(d) | Op::SqrtR(d) | Op::MulR2(_, _, d, _) | Op::Solve(_, d) => d,
+            Op::SquareR(d) | Op::SqrtR(d) | Op::MulR2(_, _, d, _) | Op::Solve(_, d) | Op::Interp(_, d) => d,
         }
     }
     /// The highest slot a non-solve op touches.
     fn max_slot_plain(&self) -> u32 {
-        writes(self, &[]).into_iter().chain(reads(self, &[])).fold(0, u32::max)
+        writes(self, &NO_TABLES).into_iter().chain(reads(self, &NO_TABLES)).fold(0, u32::max)
     }
 }
 
@@ -210,10 +293,12 @@ fn is_compare(f: Bin) -> bool {
     matches!(f, Bin::Lt | Bin::Le | Bin::Gt | Bin::Ge | Bin::Eq | Bin::Ne)
 }
 
-/// The slots an op reads (the register `r` is not a slot); a solve's come from `solves`.
-pub fn reads(op: &Op, solves: &[Solve]) -> Vec<u32> {
+/// The slots an op reads (the register `r` is not a slot); a solve's and an interpolation's
+/// come from the code's tables.
+pub fn reads(op: &Op, t: &Tables) -> Vec<u32> {
     match *op {
-        Op::Solve(i, _) => solves.get(i as usize).map_or_else(Vec::new, Solve::outer_reads),
+        Op::Solve(i, _) => t.solves.get(i as usize).map_or_else(Vec::new, Solve::outer_reads),
+        Op::Interp(i, _) => t.interps.get(i as usize).map_or_else(Vec::new, |ip| ip.y.into_iter().chain([ip.x]).collect()),
         Op::Add(_, a, b) | Op::Sub(_, a, b) | Op::Mul(_, a, b) | Op::Div(_, a, b) | Op::Bin(_, _, a, b) => vec![a, b],
         Op::Un(_, _, a) => vec![a],
         Op::Select(_, c, t, e) => vec![c, t, e],
@@ -227,11 +312,15 @@ pub fn reads(op: &Op, solves: &[Solve]) -> Vec<u32> {
 }
 
 /// The slots an op writes (one, except for a fused pair and a solve's status).
-pub fn writes(op: &Op, solves: &[Solve]) -> Vec<u32> {
+pub fn writes(op: &Op, t: &Tables) -> Vec<u32> {
     match *op {
         Op::MulR2(d1, _, d2, _) => vec![d1, d2],
-        Op::Solve(i, d) => match solves.get(i as usize) {
+        Op::Solve(i, d) => match t.solves.get(i as usize) {
             Some(sv) => vec![d, sv.status, sv.info[0], sv.info[1]],
+            None => vec![d],
+        },
+        Op::Interp(i, d) => match t.interps.get(i as usize) {
+            Some(ip) => vec![d, ip.status, ip.info],
             None => vec![d],
         },
         _ => vec![op.dst()],
@@ -280,10 +369,10 @@ fn read_register(op: Op, t: u32) -> Op {
 /// whose inputs are ready, takes the first reader of the last result, else the first in
 /// the original order. Every op still runs after the ops it reads, so the values (and
 /// bits) are unchanged. A list that is not in single-assignment form is left as it is.
-fn schedule(ops: Vec<Op>, solves: &[Solve]) -> Vec<Op> {
+fn schedule(ops: Vec<Op>, t: &Tables) -> Vec<Op> {
     let mut writer = std::collections::HashMap::<u32, usize>::new();
     for (i, op) in ops.iter().enumerate() {
-        for w in writes(op, solves) {
+        for w in writes(op, t) {
             if writer.insert(w, i).is_some() {
                 return ops;
             }
@@ -292,7 +381,7 @@ fn schedule(ops: Vec<Op>, solves: &[Solve]) -> Vec<Op> {
     let mut waits = vec![0usize; ops.len()];
     let mut users: Vec<Vec<usize>> = vec![Vec::new(); ops.len()];
     for (j, op) in ops.iter().enumerate() {
-        let mut producers: Vec<usize> = reads(op, solves).into_iter().filter_map(|r| writer.get(&r).copied()).collect();
+        let mut producers: Vec<usize> = reads(op, t).into_iter().filter_map(|r| writer.get(&r).copied()).collect();
         producers.sort_unstable();
         producers.dedup();
         for i in producers {
@@ -330,13 +419,13 @@ fn schedule(ops: Vec<Op>, solves: &[Solve]) -> Vec<Op> {
 ///
 /// `reads_elsewhere(slot)` counts the slot's reads outside `ops` (other code, outputs,
 /// rates, states): a comparison read there keeps its own op.
-pub fn fuse(ops: Vec<Op>, solves: &std::sync::Arc<[Solve]>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
-    Code::with_solves(fuse_ops(ops, solves, reads_elsewhere), std::sync::Arc::clone(solves))
+pub fn fuse(ops: Vec<Op>, t: &std::sync::Arc<Tables>, reads_elsewhere: &dyn Fn(u32) -> usize) -> Code {
+    Code::with_tables(fuse_ops(ops, t, reads_elsewhere), std::sync::Arc::clone(t))
 }
 
-fn fuse_ops(ops: Vec<Op>, solves: &[Solve], reads_elsewhere: &dyn Fn(u32) -> usize) -> Vec<Op> {
+fn fuse_ops(ops: Vec<Op>, t: &Tables, reads_elsewhere: &dyn Fn(u32) -> usize) -> Vec<Op> {
     let mut count = std::collections::HashMap::<u32, usize>::new();
-    for r in ops.iter().flat_map(|op| reads(op, solves)) {
+    for r in ops.iter().flat_map(|op| reads(op, t)) {
         *count.entry(r).or_default() += 1;
     }
     let mut paired: Vec<Op> = Vec::with_capacity(ops.len());
@@ -353,7 +442,7 @@ fn fuse_ops(ops: Vec<Op>, solves: &[Solve], reads_elsewhere: &dyn Fn(u32) -> usi
         paired.push(op);
     }
     let mut out: Vec<Op> = Vec::with_capacity(paired.len());
-    for op in schedule(paired, solves) {
+    for op in schedule(paired, t) {
         let op = match out.last() {
             Some(prev) => read_register(op, prev.dst()),
             None => op,
@@ -375,8 +464,8 @@ pub struct Code {
     ops: Vec<Op>,
     /// One past the highest slot index used, bodies of solves included (0 when empty).
     needs: usize,
-    /// The solves the code's `Solve` ops name (shared by a program's code lists).
-    solves: std::sync::Arc<[Solve]>,
+    /// The solves and interpolations the code's ops name (shared by a program's code lists).
+    tables: std::sync::Arc<Tables>,
 }
 
 impl Default for Code {
@@ -387,25 +476,25 @@ impl Default for Code {
 
 impl Code {
     pub fn new(ops: Vec<Op>) -> Code {
-        Code::with_solves(ops, std::sync::Arc::from(Vec::new()))
+        Code::with_tables(ops, std::sync::Arc::new(Tables::default()))
     }
-    pub fn with_solves(ops: Vec<Op>, solves: std::sync::Arc<[Solve]>) -> Code {
+    pub fn with_tables(ops: Vec<Op>, tables: std::sync::Arc<Tables>) -> Code {
         // The register holds the previous op's result: the first op has none to read (`run`
         // and `run_lanes` would disagree on what it reads).
         assert!(ops.first().is_none_or(|op| !reads_register(op)), "the first op of a code list reads the result register");
-        for sv in solves.iter() {
+        for sv in tables.solves.iter() {
             assert!(sv.body.first().is_none_or(|op| !reads_register(op)), "the first op of a solve's body reads the result register");
         }
-        let plain = ops.iter().map(|o| if let Op::Solve(..) = o { o.dst() } else { o.max_slot_plain() });
-        let bodies = solves.iter().map(Solve::max_slot);
+        let plain = ops.iter().map(|o| if let Op::Solve(..) | Op::Interp(..) = o { o.dst() } else { o.max_slot_plain() });
+        let bodies = tables.solves.iter().map(Solve::max_slot).chain(tables.interps.iter().map(Interp::max_slot));
         let needs = plain.chain(bodies).map(|m| m as usize + 1).max().unwrap_or(0);
-        Code { ops, needs, solves }
+        Code { ops, needs, tables }
     }
     pub fn ops(&self) -> &[Op] {
         &self.ops
     }
-    pub fn solves(&self) -> &[Solve] {
-        &self.solves
+    pub fn tables(&self) -> &Tables {
+        &self.tables
     }
     pub fn len(&self) -> usize {
         self.ops.len()
@@ -418,8 +507,8 @@ impl Code {
     pub fn run(&self, slots: &mut [f64], atmospheres: &[Atmosphere]) {
         assert!(slots.len() >= self.needs, "slot vector too short for this code");
         // SAFETY: every index in `ops` and in the bodies of `solves` is below `self.needs`
-        // (computed in `with_solves`, the only constructor), and `slots.len() >= self.needs`.
-        unsafe { run_ops(&self.ops, &self.solves, slots.as_mut_ptr(), atmospheres) }
+        // (computed in `with_tables`, the only constructor), and `slots.len() >= self.needs`.
+        unsafe { run_ops(&self.ops, &self.tables, slots.as_mut_ptr(), atmospheres) }
     }
 }
 
@@ -429,7 +518,7 @@ impl Code {
 /// # Safety
 /// Every slot `ops` (and the bodies of the solves they name) touches is in bounds of `s`.
 #[inline(never)]
-unsafe fn run_ops(ops: &[Op], solves: &[Solve], s: *mut f64, atmospheres: &[Atmosphere]) {
+unsafe fn run_ops(ops: &[Op], t: &Tables, s: *mut f64, atmospheres: &[Atmosphere]) {
     {
         let get = |i: u32| unsafe { *s.add(i as usize) };
         let set = |i: u32, v: f64| unsafe { *s.add(i as usize) = v };
@@ -461,7 +550,14 @@ unsafe fn run_ops(ops: &[Op], solves: &[Solve], s: *mut f64, atmospheres: &[Atmo
                 }
                 Op::CmpSelectR(f, d, y, o, r_then) => (d, if compare(f, r, get(y)) == r_then { r } else { get(o) }),
                 // SAFETY: the caller's bounds cover the solve's body too.
-                Op::Solve(i, d) => (d, unsafe { run_solve(&solves[i as usize], solves, s, atmospheres) }),
+                Op::Solve(i, d) => (d, unsafe { run_solve(&t.solves[i as usize], t, s, atmospheres) }),
+                Op::Interp(i, d) => {
+                    let ip = &t.interps[i as usize];
+                    let (v, status, at) = ip.eval(get);
+                    set(ip.status, status);
+                    set(ip.info, at);
+                    (d, v)
+                }
             };
             set(d, v);
             r = v;
@@ -509,7 +605,7 @@ fn deriv_slot(sv: &Solve) -> Option<u32> {
 ///
 /// # Safety
 /// As [`run_ops`]: every slot of the solve and its body is in bounds of `s`.
-unsafe fn run_solve(sv: &Solve, solves: &[Solve], s: *mut f64, atmospheres: &[Atmosphere]) -> f64 {
+unsafe fn run_solve(sv: &Solve, t: &Tables, s: *mut f64, atmospheres: &[Atmosphere]) -> f64 {
     use crate::solver::Next;
     let get = |i: u32| unsafe { *s.add(i as usize) };
     let set = |i: u32, v: f64| unsafe { *s.add(i as usize) = v };
@@ -518,7 +614,7 @@ unsafe fn run_solve(sv: &Solve, solves: &[Solve], s: *mut f64, atmospheres: &[At
         match next {
             Next::Eval(x) => {
                 set(sv.unknown, x);
-                unsafe { run_ops(&sv.body, solves, s, atmospheres) };
+                unsafe { run_ops(&sv.body, t, s, atmospheres) };
                 next = m.feed(get(sv.residual), deriv_slot(sv).map_or(0.0, get));
             }
             Next::Done(x) => {
@@ -538,13 +634,13 @@ unsafe fn run_solve(sv: &Solve, solves: &[Solve], s: *mut f64, atmospheres: &[At
 
 /// Runs one solve over `slots` (grown to cover its body if need be) and says how it ended:
 /// constants folded when a study is checked, and the trace of a failed run.
-pub fn solve_once(sv: &Solve, solves: &[Solve], slots: &mut Vec<f64>, atmospheres: &[Atmosphere]) -> Result<f64, crate::solver::Failure> {
-    let needs = solves.iter().map(Solve::max_slot).chain([sv.max_slot()]).max().unwrap_or(0) as usize + 1;
+pub fn solve_once(sv: &Solve, t: &Tables, slots: &mut Vec<f64>, atmospheres: &[Atmosphere]) -> Result<f64, crate::solver::Failure> {
+    let needs = t.solves.iter().map(Solve::max_slot).chain([sv.max_slot()]).max().unwrap_or(0) as usize + 1;
     if slots.len() < needs {
         slots.resize(needs, f64::NAN);
     }
     // SAFETY: `slots` covers every slot of the solve and of every solve in the table.
-    let v = unsafe { run_solve(sv, solves, slots.as_mut_ptr(), atmospheres) };
+    let v = unsafe { run_solve(sv, t, slots.as_mut_ptr(), atmospheres) };
     let (code, a, b) = (slots[sv.status as usize], slots[sv.info[0] as usize], slots[sv.info[1] as usize]);
     match crate::solver::Failure::from_code(code, a, b) {
         Some(why) => Err(why),
@@ -558,7 +654,7 @@ pub fn solve_once(sv: &Solve, solves: &[Solve], slots: &mut Vec<f64>, atmosphere
 ///
 /// # Safety
 /// As [`run_ops_lanes`].
-unsafe fn run_solve_lanes(sv: &Solve, solves: &[Solve], s: *mut Lane, atmospheres: &[Atmosphere]) -> Lane {
+unsafe fn run_solve_lanes(sv: &Solve, t: &Tables, s: *mut Lane, atmospheres: &[Atmosphere]) -> Lane {
     use crate::solver::Next;
     let get = |i: u32| unsafe { *s.add(i as usize) };
     let set = |i: u32, v: Lane| unsafe { *s.add(i as usize) = v };
@@ -582,7 +678,7 @@ unsafe fn run_solve_lanes(sv: &Solve, solves: &[Solve], s: *mut Lane, atmosphere
             break;
         }
         set(sv.unknown, x);
-        unsafe { run_ops_lanes(&sv.lane_body, solves, s, atmospheres) };
+        unsafe { run_ops_lanes(&sv.lane_body, t, s, atmospheres) };
         let f = get(sv.residual);
         let df = deriv_slot(sv).map_or([0.0; LANES], get);
         for l in 0..LANES {
@@ -612,13 +708,14 @@ unsafe fn run_solve_lanes(sv: &Solve, solves: &[Solve], s: *mut Lane, atmosphere
 /// The value an unfused op computes from `slots` (the ops of `Program::lane_code`). None for
 /// the register forms, which only fused code has. Not on a hot path: the reference for
 /// tracing where a value went non-finite.
-pub fn eval(op: &Op, slots: &[f64], atmospheres: &[Atmosphere], solves: &[Solve]) -> Option<f64> {
+pub fn eval(op: &Op, slots: &[f64], atmospheres: &[Atmosphere], t: &Tables) -> Option<f64> {
     let g = |i: u32| slots[i as usize];
     Some(match *op {
+        Op::Interp(i, _) => t.interps[i as usize].eval(g).0,
         Op::Solve(i, _) => {
             // The body's scratch slots are written: run on a copy.
             let mut scratch = slots.to_vec();
-            solve_once(&solves[i as usize], solves, &mut scratch, atmospheres).unwrap_or(f64::NAN)
+            solve_once(&t.solves[i as usize], t, &mut scratch, atmospheres).unwrap_or(f64::NAN)
         }
         Op::Add(_, a, b) => g(a) + g(b),
         Op::Sub(_, a, b) => g(a) - g(b),
@@ -657,7 +754,7 @@ impl Code {
     pub fn run_lanes(&self, slots: &mut [Lane], atmospheres: &[Atmosphere]) {
         assert!(slots.len() >= self.needs, "slot vector too short for this code");
         // SAFETY: as in `run`: every index is below `self.needs <= slots.len()`.
-        unsafe { run_ops_lanes(&self.ops, &self.solves, slots.as_mut_ptr(), atmospheres) }
+        unsafe { run_ops_lanes(&self.ops, &self.tables, slots.as_mut_ptr(), atmospheres) }
     }
 }
 
@@ -666,7 +763,7 @@ impl Code {
 /// # Safety
 /// Every slot `ops` (and the bodies of the solves they name) touches is in bounds of `s`.
 #[inline]
-unsafe fn run_ops_lanes(ops: &[Op], solves: &[Solve], s: *mut Lane, atmospheres: &[Atmosphere]) {
+unsafe fn run_ops_lanes(ops: &[Op], t: &Tables, s: *mut Lane, atmospheres: &[Atmosphere]) {
     {
         let get = |i: u32| unsafe { *s.add(i as usize) };
         let set = |i: u32, v: Lane| unsafe { *s.add(i as usize) = v };
@@ -763,7 +860,18 @@ unsafe fn run_ops_lanes(ops: &[Op], solves: &[Solve], s: *mut Lane, atmospheres:
                 }
                 Op::Solve(i, d) => {
                     // SAFETY: the caller's bounds cover the solve's body too.
-                    let v = unsafe { run_solve_lanes(&solves[i as usize], solves, s, atmospheres) };
+                    let v = unsafe { run_solve_lanes(&t.solves[i as usize], t, s, atmospheres) };
+                    set(d, v);
+                    prev = d;
+                }
+                Op::Interp(i, d) => {
+                    let ip = &t.interps[i as usize];
+                    let (mut v, mut status, mut at) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+                    for l in 0..LANES {
+                        (v[l], status[l], at[l]) = ip.eval(|k| get(k)[l]);
+                    }
+                    set(ip.status, status);
+                    set(ip.info, at);
                     set(d, v);
                     prev = d;
                 }
@@ -940,13 +1048,20 @@ pub fn disassemble(code: &Code, name: &dyn Fn(u32) -> String) -> String {
                 let (t, e) = if r_then { ("_".to_string(), n(o)) } else { (n(o), "_".to_string()) };
                 format!("{} = if {:?} _ {} then {t} else {e}", n(d), f, n(y))
             }
+            Op::Interp(i, d) => {
+                let ip = &code.tables.interps[i as usize];
+                match ip.y {
+                    None => format!("{} = interp#{i}({}) over {} points", n(d), n(ip.x), ip.xs.len()),
+                    Some(y) => format!("{} = interp#{i}({}, {}) over {} x {} points", n(d), n(ip.x), n(y), ip.xs.len(), ip.ys.len()),
+                }
+            }
             Op::Solve(i, d) => {
-                let sv = &code.solves[i as usize];
+                let sv = &code.tables.solves[i as usize];
                 let how = match sv.method {
                     Method::Bracket { lo, hi } => format!("in [{}, {}]", n(lo), n(hi)),
                     Method::Newton { guess, deriv } => format!("from {} (derivative {})", n(guess), n(deriv)),
                 };
-                let body = disassemble(&Code { ops: sv.body.clone(), needs: 0, solves: std::sync::Arc::clone(&code.solves) }, name);
+                let body = disassemble(&Code { ops: sv.body.clone(), needs: 0, tables: std::sync::Arc::clone(&code.tables) }, name);
                 let body: String = body.lines().map(|l| format!("    {l}\n")).collect();
                 format!(
                     "{} = solve {} {how} for {} = 0, {} iterations at most:\n{}",
@@ -994,9 +1109,9 @@ mod tests {
     fn schedule_keeps_the_order_of_code_that_reads_a_slot_before_writing_it() {
         // Slot 2 is read (its value from the previous run) before it is written.
         let ops = vec![Op::Add(3, 2, 0), Op::Mul(2, 0, 1), Op::Add(4, 2, 1)];
-        assert_eq!(schedule(ops.clone(), &[]), ops);
+        assert_eq!(schedule(ops.clone(), &NO_TABLES), ops);
         // In single-assignment form, a reader of the last result moves up behind it.
         let ops = vec![Op::Mul(2, 0, 0), Op::Add(3, 1, 1), Op::Sub(4, 2, 1)];
-        assert_eq!(schedule(ops, &[]), vec![Op::Mul(2, 0, 0), Op::Sub(4, 2, 1), Op::Add(3, 1, 1)]);
+        assert_eq!(schedule(ops, &NO_TABLES), vec![Op::Mul(2, 0, 0), Op::Sub(4, 2, 1), Op::Add(3, 1, 1)]);
     }
 }

@@ -249,7 +249,7 @@ proptest! {
         let mut plain = init.clone();
         Code::new(ops.clone()).run(&mut plain, &[]);
         // kept = 1: every slot is read elsewhere, so no comparison is paired away.
-        let fused = fuse(ops.clone(), &std::sync::Arc::from(Vec::new()), &|_| kept);
+        let fused = fuse(ops.clone(), &std::sync::Arc::new(rdaa::vm::Tables::default()), &|_| kept);
         let mut fast = init.clone();
         fused.run(&mut fast, &[]);
         let mut lanes = vec![[0.0; LANES]; slots];
@@ -257,7 +257,7 @@ proptest! {
             *l = [*v; LANES];
         }
         fused.run_lanes(&mut lanes, &[]);
-        for d in fused.ops().iter().flat_map(|op| rdaa::vm::writes(op, &[])) {
+        for d in fused.ops().iter().flat_map(|op| rdaa::vm::writes(op, &rdaa::vm::NO_TABLES)) {
             let d = d as usize;
             prop_assert!(same(plain[d], fast[d]), "slot {} of\n{:?}\nfused to\n{:?}", d, ops, fused.ops());
             prop_assert!(lanes[d].iter().all(|&v| same(v, plain[d])), "lanes, slot {} of\n{:?}\nfused to\n{:?}", d, ops, fused.ops());

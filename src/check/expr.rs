@@ -196,9 +196,9 @@ pub struct Builder {
     pub(super) inlined: usize,
     /// The spans in `departures`, each recorded once.
     departure_spans: std::collections::HashSet<Span>,
-    /// Every solve compiled so far (`Op::Solve` indexes this table), and the bodies of the
-    /// solves being compiled, innermost last.
-    pub solves: Vec<vm::Solve>,
+    /// Every solve and interpolation compiled so far (`Op::Solve` and `Op::Interp` index
+    /// these), and the bodies of the solves being compiled, innermost last.
+    pub tables: vm::Tables,
     pub(super) frames: Vec<Frame>,
     /// The elements of every array value (`Operand::Array` indexes this).
     pub(super) arrays: Vec<Vec<Val>>,
@@ -232,21 +232,20 @@ impl Builder {
             calls: Vec::new(),
             inlined: 0,
             departure_spans: std::collections::HashSet::new(),
-            solves: Vec::new(),
+            tables: vm::Tables::default(),
             frames: Vec::new(),
             arrays: Vec::new(),
             solve_sites: Vec::new(),
         }
     }
 
-    /// The solve table every code list of this builder's program shares, bodies fused.
-    pub fn solve_table(&self) -> Arc<[vm::Solve]> {
-        let mut table = self.solves.clone();
-        let plain = self.solves.clone();
-        for sv in &mut table {
-            sv.fuse_body(&plain);
+    /// The tables every code list of this builder's program shares, solve bodies fused.
+    pub fn code_tables(&self) -> Arc<vm::Tables> {
+        let mut out = self.tables.clone();
+        for sv in &mut out.solves {
+            sv.fuse_body(&self.tables);
         }
-        Arc::from(table)
+        Arc::new(out)
     }
 
     /// A slot set from outside (leg quantities, states, swept parameters).

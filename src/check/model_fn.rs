@@ -53,7 +53,7 @@ impl ModelFn {
         debug_assert!(leg.is_empty() && step.is_empty());
         Ok(ModelFn {
             init: b.init.clone(),
-            code: Code::with_solves(design, b.solve_table()),
+            code: Code::with_tables(design, b.code_tables()),
             inputs: slots,
             outputs,
             atmospheres: b.atmospheres,

@@ -602,7 +602,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
     fn finish(mut self, g: &GeometryDef, design_inputs: Vec<(String, u32)>) -> (Program, Vec<Departure>) {
         let [design_code, leg_code, mut step_code] = std::mem::take(&mut self.b.code);
         let [design_spans, leg_spans, mut step_spans] = std::mem::take(&mut self.b.spans);
-        let solves = self.b.solve_table();
+        let solves = self.b.code_tables();
         fold_negated_rates(&mut self.states, &design_code, &leg_code, (&mut step_code, &mut step_spans), &self.outputs, &solves);
         // Slots read outside a code list (by another list, outputs, rates, states) stay stored.
         let mut outside = HashMap::<u32, usize>::new();
@@ -615,7 +615,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
                 *outside.entry(r).or_default() += 1;
             }
         }
-        let lane = |ops: &Vec<Op>| Code::with_solves(ops.clone(), Arc::clone(&solves));
+        let lane = |ops: &Vec<Op>| Code::with_tables(ops.clone(), Arc::clone(&solves));
         let lane_code = [lane(&design_code), lane(&leg_code), lane(&step_code)];
         let lists = [&design_code, &leg_code, &step_code];
         let fused: Vec<Code> = (0..3)
@@ -666,7 +666,7 @@ fn fold_negated_rates(
     leg: &[Op],
     (step, step_spans): (&mut Vec<Op>, &mut Vec<Option<Span>>),
     outputs: &[OutputSpec],
-    solves: &[crate::vm::Solve],
+    solves: &crate::vm::Tables,
 ) {
     let mut reads: HashMap<u32, usize> = HashMap::new();
     for op in design.iter().chain(leg.iter()).chain(step.iter()) {

@@ -78,7 +78,7 @@ impl Builder {
         if let Some(t) = tol {
             var = var.max(t.var);
         }
-        let inputs = outer_reads(&frame.ops, &self.solves, unknown);
+        let inputs = outer_reads(&frame.ops, &self.tables, unknown);
         for &i in &inputs {
             var = var.max(self.var_of[i as usize]);
         }
@@ -103,8 +103,8 @@ impl Builder {
         let status = self.temp(var);
         self.init[status as usize] = 0.0;
         let info = [self.temp(var), self.temp(var)];
-        let index = self.solves.len() as u32;
-        self.solves.push(vm::Solve { dst, status, info, ..sv });
+        let index = self.tables.solves.len() as u32;
+        self.tables.solves.push(vm::Solve { dst, status, info, ..sv });
         self.solve_sites.push(SolveSite {
             span,
             unknown: s.var.name.clone(),
@@ -234,7 +234,7 @@ impl Builder {
         sv.status = self.temp(Var::Design);
         sv.info = [self.temp(Var::Design), self.temp(Var::Design)];
         let mut slots = self.init.clone();
-        match vm::solve_once(&sv, &self.solves, &mut slots, &self.atmospheres) {
+        match vm::solve_once(&sv, &self.tables, &mut slots, &self.atmospheres) {
             Ok(v) => Some(Val::constant(ty, v)),
             Err(why) => {
                 let site = SolveSite {
@@ -458,7 +458,7 @@ impl Builder {
                 None
             }
             Op::Solve(..) => {
-                let reads = vm::reads(op, &self.solves);
+                let reads = vm::reads(op, &self.tables);
                 if reads.iter().any(|r| d.contains_key(r)) {
                     return Err("a solve nested inside its equation");
                 }
@@ -494,7 +494,7 @@ enum Start {
 }
 
 /// Slots the body reads that it does not write (its inputs from outside).
-fn outer_reads(body: &[Op], solves: &[vm::Solve], unknown: u32) -> Vec<u32> {
+fn outer_reads(body: &[Op], solves: &vm::Tables, unknown: u32) -> Vec<u32> {
     let mut written: std::collections::HashSet<u32> = [unknown].into();
     let mut out = Vec::new();
     let mut seen = std::collections::HashSet::new();
