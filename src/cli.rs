@@ -200,6 +200,23 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Evaluate one model module at given inputs and print every output with its unit.
+    #[command(
+        after_help = "MODULE is a model id on the search path (as after `use`) or a .rdaa file that defines one model.\nEach VALUE is an expression with its unit, as in the language; inputs with a default may be left out.\n\nExamples:\n  rdaa eval hover.momentum 'thrust=25 N' 'rho=1.225 kg/m^3' radius=190mm\n  rdaa eval hover.momentum thrust=25N rho=1.225kg/m^3 radius=0.19m kappa=1.15 --json\n  rdaa eval rotor.forward_flight --csv points.csv > outputs.csv\n\nWith --csv, the header names inputs with units (`thrust [N],V [km/h]`), every row is one point,\nand the outputs are written as CSV on stdout in row order; NAME=VALUE inputs hold for every row."
+    )]
+    Eval {
+        /// A model id (`hover.momentum`) or a .rdaa file defining one model.
+        module: String,
+        /// Inputs as NAME=VALUE, the value with its unit (`thrust=25.2N`, 'rho=1.225 kg/m^3').
+        #[arg(value_name = "NAME=VALUE")]
+        inputs: Vec<String>,
+        /// Print the outputs as JSON: {"outputs": {"NAME": {"value": X, "unit": "W"}, ...}}.
+        #[arg(long, conflicts_with = "csv")]
+        json: bool,
+        /// Evaluate every row of this CSV file (header cells `name [unit]`) and write CSV.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+    },
     /// Show the compiled register code of each (pipeline, geometry) of a study.
     #[command(after_help = "Example:\n  rdaa disasm studies/thesis.rdaa")]
     Disasm {
@@ -324,6 +341,10 @@ fn dispatch(cli: &Cli) -> Result<(), Error> {
         Command::Units => cmd_units(),
         Command::Disasm { file, study } => cmd_disasm(&cli.global, file, study.as_deref()),
         Command::Compare { dir, json } => cmd_compare(dir, *json),
+        Command::Eval { module, inputs, json, csv } => {
+            let req = crate::eval::Request { module, assignments: inputs, csv: csv.as_deref(), json: *json, models: &cli.global.models };
+            crate::eval::run(&req, &say)
+        }
         Command::Sweep { file, out, limit, shard, resume, force, which, quiet } => {
             let opts = SweepArgs { limit: *limit, shard: *shard, resume: *resume, force: *force, quiet: *quiet };
             cmd_sweep(&cli.global, file, out, &opts, which.as_deref())

@@ -12,6 +12,7 @@ pub mod check;
 pub mod cli;
 pub mod diag;
 pub mod error;
+pub mod eval;
 pub mod exec;
 pub mod figures;
 pub mod finite;

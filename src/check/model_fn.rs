@@ -8,7 +8,7 @@ use crate::check::expr::{Builder, Operand, Ty, Val, Var};
 use crate::check::model;
 use crate::diag::Diagnostic;
 use crate::syntax::ast::{self, ModelMember};
-use crate::vm::Code;
+use crate::vm::{Code, Lane, LANES};
 
 /// A model module compiled as a plain function of some of its inputs (plots, tables of a
 /// relation): the other inputs take their defaults.
@@ -24,7 +24,12 @@ pub struct ModelFn {
 impl ModelFn {
     /// Compiles `model` with `inputs` (in SI, in this order) as the arguments.
     pub fn new(model: &ast::Model, inputs: &[&str]) -> Result<ModelFn, Vec<Diagnostic>> {
-        let mut b = Builder::default();
+        ModelFn::with_builder(Builder::default(), model, inputs)
+    }
+
+    /// As [`ModelFn::new`], with a builder that knows the world's functions and atmospheres
+    /// (`check::Context::builder`), for modules that call them.
+    pub fn with_builder(mut b: Builder, model: &ast::Model, inputs: &[&str]) -> Result<ModelFn, Vec<Diagnostic>> {
         let mut binds = Vec::new();
         let mut slots = Vec::new();
         for want in inputs {
@@ -67,5 +72,18 @@ impl ModelFn {
 
     pub fn output(&self, name: &str) -> Option<usize> {
         self.outputs.iter().position(|(n, _)| n == name)
+    }
+
+    /// The outputs (SI, declaration order) for [`LANES`] input points at once: `x[i]` holds
+    /// input `i` of every lane. Each lane gets exactly the bits [`ModelFn::eval`] gives it
+    /// (the same ops in the same order, `vm::Code::run_lanes`).
+    pub fn eval_lanes(&self, x: &[Lane], scratch: &mut Vec<Lane>) -> Vec<Lane> {
+        scratch.clear();
+        scratch.extend(self.init.iter().map(|&v| [v; LANES]));
+        for (s, v) in self.inputs.iter().zip(x) {
+            scratch[*s as usize] = *v;
+        }
+        self.code.run_lanes(scratch, &self.atmospheres);
+        self.outputs.iter().map(|(_, s)| scratch[*s as usize]).collect()
     }
 }

@@ -1,0 +1,521 @@
+//! `rdaa eval`: one model module evaluated as a calculator, at inputs given on the command
+//! line (`thrust=25.2N`) or at every row of a CSV file (`--csv`, batched in lanes).
+//!
+//! Values are read by the language's own parser and checker, so `190 mm`, `1.225 kg/m^3`,
+//! `15 degC` and `g0` mean what they mean in a study, and a wrong dimension is a located
+//! diagnostic that points into the argument.
+
+mod csv_in;
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use crate::check::expr::{closest, fits, show_ty, Builder, Scope, Ty};
+use crate::check::ModelFn;
+use crate::diag::{self, Diagnostic, FileId, Span};
+use crate::error::Error;
+use crate::loader::{self, SearchPath, World};
+use crate::numfmt::shortest;
+use crate::syntax::ast::{self, ModelMember};
+use crate::units::Unit;
+use crate::vm::{Lane, LANES};
+
+/// What `rdaa eval` was asked.
+pub struct Request<'a> {
+    /// A model id on the search path (`hover.momentum`) or a `.rdaa` file defining one model.
+    pub module: &'a str,
+    /// `NAME=VALUE` arguments.
+    pub assignments: &'a [String],
+    pub csv: Option<&'a Path>,
+    pub json: bool,
+    /// `--models` folders.
+    pub models: &'a [PathBuf],
+}
+
+/// A declared input of the module.
+struct Input {
+    name: String,
+    span: Span,
+    unit: Unit,
+    unit_text: String,
+    has_default: bool,
+}
+
+/// A declared output of the module: the unit its values are shown in.
+struct Output {
+    name: String,
+    unit: Unit,
+    unit_text: String,
+}
+
+/// The value of one output at one point. Only scalars today; array outputs (the language's
+/// coming arrays) become a variant holding the list.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Value {
+    Scalar(f64),
+}
+
+impl Value {
+    fn is_finite(&self) -> bool {
+        match self {
+            Value::Scalar(v) => v.is_finite(),
+        }
+    }
+    fn text(&self) -> String {
+        match self {
+            Value::Scalar(v) => shortest(*v),
+        }
+    }
+    fn json(&self) -> String {
+        match self {
+            Value::Scalar(v) if v.is_finite() => shortest(*v),
+            Value::Scalar(_) => "null".into(),
+        }
+    }
+}
+
+/// The module loaded and its declarations read, with the world its diagnostics point into.
+struct Module {
+    world: World,
+    model_key: String,
+    inputs: Vec<Input>,
+    outputs: Vec<Output>,
+}
+
+impl Module {
+    fn model(&self) -> &ast::Model {
+        &self.world.models[&self.model_key].item
+    }
+}
+
+/// Runs `rdaa eval`, handing what goes to standard output to `print`. Non-finite outputs
+/// are printed (they are the answer at those inputs) and then reported as an error, as
+/// `rdaa run` does after writing its tables.
+pub fn run(req: &Request, print: &dyn Fn(&str) -> Result<(), Error>) -> Result<(), Error> {
+    let mut module = load(req)?;
+    let mut diags = Vec::new();
+    let given = assignments(&mut module.world, &module.inputs, req.assignments, &mut diags)?;
+    let columns = match req.csv {
+        Some(path) => Some(csv_in::read(path, &mut module.world, &module.inputs, &mut diags)?),
+        None => None,
+    };
+    let mut names: Vec<(&str, Span)> = given.iter().map(|g| (g.name.as_str(), g.name_span)).collect();
+    if let Some(c) = &columns {
+        names.extend(c.columns.iter().map(|c| (c.name.as_str(), c.span)));
+    }
+    check_names(&module, &names, &mut diags);
+    if !diags.is_empty() {
+        return Err(study(&module.world, &diags));
+    }
+    let arg_names: Vec<&str> = names.iter().map(|(n, _)| *n).collect();
+    let f = compile(&module, &arg_names)?;
+    let fixed: Vec<f64> = given.iter().map(|g| g.si).collect();
+    match columns {
+        None => {
+            let values: Vec<Value> = f.eval(&fixed, &mut Vec::new()).into_iter().zip(&module.outputs).map(|(v, o)| shown(v, o)).collect();
+            let text = if req.json { json_text(&module.outputs, &values) } else { table_text(&module.outputs, &values) };
+            print(&text)?;
+            not_finite(&module.outputs, &[values], None)
+        }
+        Some(table) => {
+            let rows = eval_rows(&f, &fixed, &table.rows);
+            let rows: Vec<Vec<Value>> =
+                rows.into_iter().map(|r| r.into_iter().zip(&module.outputs).map(|(v, o)| shown(v, o)).collect()).collect();
+            let text = csv_text(&module.outputs, &rows)?;
+            print(&text)?;
+            not_finite(&module.outputs, &rows, Some(&table.row_lines))
+        }
+    }
+}
+
+/// An SI value in the output's declared unit.
+fn shown(si: f64, o: &Output) -> Value {
+    Value::Scalar((si - o.unit.offset) / o.unit.scale)
+}
+
+fn study(world: &World, diags: &[Diagnostic]) -> Error {
+    Error::Study { rendered: diag::render(&world.sources, diags), message: None }
+}
+
+/// The first row with a non-finite output, as an error.
+fn not_finite(outputs: &[Output], rows: &[Vec<Value>], lines: Option<&[usize]>) -> Result<(), Error> {
+    for (i, row) in rows.iter().enumerate() {
+        let bad: Vec<&str> = row.iter().zip(outputs).filter(|(v, _)| !v.is_finite()).map(|(_, o)| o.name.as_str()).collect();
+        if bad.is_empty() {
+            continue;
+        }
+        let place = lines.map(|l| format!(" in row {} (line {})", i + 1, l[i])).unwrap_or_default();
+        return Err(Error::study(format!(
+            "{} not finite{place}: {}; the inputs are outside where the model is defined",
+            if bad.len() == 1 { "an output is" } else { "outputs are" },
+            bad.join(", ")
+        )));
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------------ loading the module
+
+/// Whether the MODULE argument names a file rather than a module id.
+fn is_file(module: &str) -> bool {
+    module.ends_with(".rdaa") || module.contains('/') || module.contains('\\')
+}
+
+fn load(req: &Request) -> Result<Module, Error> {
+    let (world, diags, key) = if is_file(req.module) {
+        let path = Path::new(req.module);
+        let search = SearchPath::new(req.models, Some(path));
+        let (world, diags) = loader::load(path, &search);
+        if world.root_file.is_none() {
+            return Err(Error::Unreadable { rendered: diag::render(&world.sources, &diags) });
+        }
+        let key = model_in_file(&world, path)?;
+        (world, diags, key)
+    } else {
+        let search = SearchPath::new(req.models, None);
+        let problems = search.problems();
+        if !problems.is_empty() {
+            return Err(Error::Unreadable { rendered: diag::render(&World::default().sources, &problems) });
+        }
+        let (world, diags) = loader::load_module(req.module, &search);
+        (world, diags, req.module.to_string())
+    };
+    if diags.iter().any(|d| d.severity == diag::Severity::Error) || !world.models.contains_key(&key) {
+        return Err(study(&world, &diags));
+    }
+    let mut module = Module { world, model_key: key, inputs: Vec::new(), outputs: Vec::new() };
+    declarations(&mut module)?;
+    Ok(module)
+}
+
+/// The one model a file defines (E0740 when it defines none or several).
+fn model_in_file(world: &World, path: &Path) -> Result<String, Error> {
+    let root = world.root_file;
+    let mut here: Vec<&String> = world.models.iter().filter(|(_, m)| Some(m.file) == root).map(|(k, _)| k).collect();
+    here.sort();
+    match here.as_slice() {
+        [one] => Ok((*one).clone()),
+        _ => {
+            let found = if here.is_empty() {
+                "defines no model".to_string()
+            } else {
+                format!("defines {} models: {}", here.len(), here.iter().map(|s| format!("`{s}`")).collect::<Vec<_>>().join(", "))
+            };
+            let d = Diagnostic::error("E0740", format!("{} {found}; `rdaa eval` evaluates one model", loader::shown_path(path)))
+                .hint("name a file with one `model`, or give the model's id (`rdaa eval hover.momentum ...`) with --models for its folder");
+            Err(study(world, &[d]))
+        }
+    }
+}
+
+/// Reads the module's input and output declarations and their units, after checking the
+/// module as `rdaa check` would.
+fn declarations(module: &mut Module) -> Result<(), Error> {
+    let mut diags = crate::check::Context::new(&module.world).finish_diags();
+    diags.retain(|d| d.severity == diag::Severity::Error);
+    if !diags.is_empty() {
+        return Err(study(&module.world, &diags));
+    }
+    let mut b = Builder::default();
+    let model = module.model();
+    let text = |span: Span| module.world.sources.text(span).trim().to_string();
+    let mut inputs = Vec::new();
+    let mut outputs = Vec::new();
+    for m in &model.members {
+        match m {
+            ModelMember::Input { name, unit, default } => {
+                let Some(u) = b.unit(unit) else { continue };
+                inputs.push(Input {
+                    name: name.name.clone(),
+                    span: name.span,
+                    unit: u,
+                    unit_text: text(unit.span),
+                    has_default: default.is_some(),
+                });
+            }
+            ModelMember::Output { name, unit } => {
+                let Some(u) = b.unit(unit) else { continue };
+                outputs.push(Output { name: name.name.clone(), unit: u, unit_text: text(unit.span) });
+            }
+            _ => {}
+        }
+    }
+    if !b.diags.is_empty() {
+        return Err(study(&module.world, &b.diags));
+    }
+    module.inputs = inputs;
+    module.outputs = outputs;
+    Ok(())
+}
+
+fn compile(module: &Module, names: &[&str]) -> Result<ModelFn, Error> {
+    let cx = crate::check::Context::new(&module.world);
+    ModelFn::with_builder(cx.builder(), module.model(), names).map_err(|d| study(&module.world, &d))
+}
+
+// ------------------------------------------------------------------ NAME=VALUE
+
+/// One `NAME=VALUE` argument, checked: its value in SI.
+struct Given {
+    name: String,
+    name_span: Span,
+    si: f64,
+}
+
+/// Parses and checks every `NAME=VALUE`. An argument without `=` is a usage error (exit
+/// 2); a value that does not parse or check is a located diagnostic (collected in `diags`).
+fn assignments(world: &mut World, inputs: &[Input], args: &[String], diags: &mut Vec<Diagnostic>) -> Result<Vec<Given>, Error> {
+    let mut out = Vec::new();
+    for (i, arg) in args.iter().enumerate() {
+        let Some((name, value)) = arg.split_once('=') else {
+            return Err(Error::Usage(format!(
+                "`{}` is not an input: write NAME=VALUE with the value's unit, e.g. `thrust=25 N` (quote it when it has spaces)",
+                diag::shorten(arg)
+            )));
+        };
+        let trimmed = name.trim();
+        if trimmed.is_empty() || value.trim().is_empty() {
+            return Err(Error::Usage(format!("`{}`: both the NAME and the VALUE of NAME=VALUE are needed", diag::shorten(arg))));
+        }
+        let fid = world.sources.add(format!("argument {}", i + 1), None, arg.clone());
+        let lead = name.len() - name.trim_start().len();
+        let name_span = Span::new(fid, lead, lead + trimmed.len());
+        let Some(input) = inputs.iter().find(|x| x.name == trimmed) else {
+            // Reported with the other names once all are known (check_names).
+            out.push(Given { name: trimmed.to_string(), name_span, si: f64::NAN });
+            continue;
+        };
+        // A value with errors still counts as given: it is not also "missing".
+        let si = value_of(fid, name.len() + 1, value, input, diags).unwrap_or(f64::NAN);
+        out.push(Given { name: trimmed.to_string(), name_span, si });
+    }
+    Ok(out)
+}
+
+/// The value text of an argument, parsed and checked against the input's dimension. The
+/// text is parsed at its place in the argument, so spans point into the argument itself.
+fn value_of(fid: FileId, at: usize, value: &str, input: &Input, diags: &mut Vec<Diagnostic>) -> Option<f64> {
+    let padded = format!("{}{value}", " ".repeat(at));
+    let e = match crate::syntax::parse_expr(fid, &padded) {
+        Ok(e) => e,
+        Err(d) => {
+            diags.extend(d);
+            return None;
+        }
+    };
+    let mut b = Builder::default();
+    let v = b.expr(&e, &Scope { what: "constant", ..Scope::default() });
+    diags.append(&mut b.diags);
+    let v = v?;
+    if !fits(&v.ty, &input.unit.dim) {
+        let hint = if v.ty == Ty::Num(crate::units::Dim::NONE) {
+            format!("write the value with its unit, e.g. `{}={} {}`", input.name, value.trim(), input.unit_text)
+        } else {
+            format!("give `{}` a value in {} or another unit of the same dimension", input.name, input.unit_text)
+        };
+        diags.push(
+            Diagnostic::error("E0741", format!("input `{}` is {}, but the value is {}", input.name, input.unit.dim, show_ty(&v.ty)))
+                .at(e.span)
+                .label(format!("this is {}", show_ty(&v.ty)))
+                .note(input.span, format!("declared in {}", input.unit_text))
+                .hint(hint),
+        );
+        return None;
+    }
+    match v.const_value() {
+        Some(x) => Some(x),
+        None => {
+            diags.push(Diagnostic::error("E0001", "an input value compiled to code instead of a constant").at(e.span));
+            None
+        }
+    }
+}
+
+/// Unknown names (with a "did you mean"), names given twice, required inputs not given.
+fn check_names(module: &Module, names: &[(&str, Span)], diags: &mut Vec<Diagnostic>) {
+    let declared: Vec<String> = module.inputs.iter().map(|i| i.name.clone()).collect();
+    let model = &module.model().id.name;
+    for (k, (name, span)) in names.iter().enumerate() {
+        if !declared.iter().any(|d| d == name) {
+            let hint = match closest(name, declared.iter()) {
+                Some(c) => format!("did you mean `{c}`? the inputs of `{model}` are {}", declared.join(", ")),
+                None => format!("the inputs of `{model}` are {}", if declared.is_empty() { "(none)".into() } else { declared.join(", ") }),
+            };
+            diags.push(
+                Diagnostic::error("E0742", format!("model `{model}` has no input `{name}`")).at(*span).label("not an input").hint(hint),
+            );
+        } else if let Some((_, first)) = names[..k].iter().find(|(n, _)| n == name) {
+            diags.push(
+                Diagnostic::error("E0743", format!("input `{name}` is given twice"))
+                    .at(*span)
+                    .label("given again here")
+                    .note(*first, "first given here")
+                    .hint("give each input once (a CSV column and a NAME=VALUE count alike)"),
+            );
+        }
+    }
+    for input in module.inputs.iter().filter(|i| !i.has_default) {
+        if !names.iter().any(|(n, _)| *n == input.name) {
+            diags.push(
+                Diagnostic::error("E0744", format!("input `{}` of `{model}` has no default and is not given", input.name))
+                    .at(input.span)
+                    .label(format!("declared in {}, without a default", input.unit_text))
+                    .hint(format!(
+                        "add `{}=VALUE` (e.g. `{}=1 {}`), or a `{} [{}]` column to the --csv file",
+                        input.name, input.name, input.unit_text, input.name, input.unit_text
+                    )),
+            );
+        }
+    }
+}
+
+// ------------------------------------------------------------------ evaluation
+
+/// Rows per rayon task: many lanes per task keep the scheduling cost small, and the
+/// chunking does not change any value (each row is computed alone).
+const ROWS_PER_TASK: usize = 512;
+
+/// The outputs (SI) at every row: `fixed` inputs first, then the row's cells, as
+/// `ModelFn` was compiled. Rows run 8 at a time as lanes, chunks of rows on rayon, and come
+/// back in row order, so the result does not depend on the thread count and each row has
+/// exactly the bits of a scalar evaluation.
+fn eval_rows(f: &ModelFn, fixed: &[f64], rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    rows.par_chunks(ROWS_PER_TASK)
+        .flat_map_iter(|task| {
+            let mut scratch = Vec::new();
+            let mut out = Vec::with_capacity(task.len());
+            for group in task.chunks(LANES) {
+                let x = lanes_of(fixed, group);
+                let y = f.eval_lanes(&x, &mut scratch);
+                for l in 0..group.len() {
+                    out.push(y.iter().map(|lane| lane[l]).collect());
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+/// Inputs of up to [`LANES`] rows as lanes; a short last group repeats its last row (the
+/// extra lanes are computed and dropped).
+fn lanes_of(fixed: &[f64], group: &[Vec<f64>]) -> Vec<Lane> {
+    let width = fixed.len() + group[0].len();
+    (0..width)
+        .map(|i| {
+            let mut lane = [0.0; LANES];
+            for (l, v) in lane.iter_mut().enumerate() {
+                let row = &group[l.min(group.len() - 1)];
+                *v = if i < fixed.len() { fixed[i] } else { row[i - fixed.len()] };
+            }
+            lane
+        })
+        .collect()
+}
+
+/// The same rows one at a time ([`ModelFn::eval`]): the reference the lanes must match.
+pub fn eval_rows_scalar(f: &ModelFn, fixed: &[f64], rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let mut scratch = Vec::new();
+    let mut x = Vec::new();
+    rows.iter()
+        .map(|r| {
+            x.clear();
+            x.extend_from_slice(fixed);
+            x.extend_from_slice(r);
+            f.eval(&x, &mut scratch)
+        })
+        .collect()
+}
+
+/// Batched evaluation as `rdaa eval --csv` does it, for benchmarks and tests.
+pub fn eval_rows_batched(f: &ModelFn, fixed: &[f64], rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    eval_rows(f, fixed, rows)
+}
+
+// ------------------------------------------------------------------ output
+
+fn table_text(outputs: &[Output], values: &[Value]) -> String {
+    let name_w = outputs.iter().map(|o| o.name.chars().count()).max().unwrap_or(0);
+    let texts: Vec<String> = values.iter().map(Value::text).collect();
+    let value_w = texts.iter().map(|t| t.chars().count()).max().unwrap_or(0);
+    let mut s = String::new();
+    for (o, t) in outputs.iter().zip(&texts) {
+        let unit = if o.unit_text == "1" { String::new() } else { format!(" {}", o.unit_text) };
+        s.push_str(format!("{:<name_w$} = {:<value_w$}{unit}", o.name, t).trim_end());
+        s.push('\n');
+    }
+    s
+}
+
+fn json_text(outputs: &[Output], values: &[Value]) -> String {
+    let fields: Vec<String> = outputs
+        .iter()
+        .zip(values)
+        .map(|(o, v)| format!("    {}: {{\"value\": {}, \"unit\": {}}}", json_string(&o.name), v.json(), json_string(&o.unit_text)))
+        .collect();
+    format!("{{\n  \"outputs\": {{\n{}\n  }}\n}}\n", fields.join(",\n"))
+}
+
+fn json_string(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
+}
+
+fn csv_text(outputs: &[Output], rows: &[Vec<Value>]) -> Result<String, Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let header: Vec<String> = outputs.iter().map(|o| format!("{} [{}]", o.name, o.unit_text)).collect();
+    let internal = |e: csv::Error| Error::Internal(format!("writing CSV: {e}"));
+    w.write_record(&header).map_err(internal)?;
+    for r in rows {
+        w.write_record(r.iter().map(Value::text)).map_err(internal)?;
+    }
+    let bytes = w.into_inner().map_err(|e| Error::Internal(format!("writing CSV: {e}")))?;
+    String::from_utf8(bytes).map_err(|e| Error::Internal(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn momentum() -> ModelFn {
+        let search = SearchPath::new(&[], None);
+        let (world, diags) = loader::load_module("rotor.forward_flight", &search);
+        assert!(diags.is_empty(), "{diags:?}");
+        let m = &world.models["rotor.forward_flight"].item;
+        let ins: Vec<&str> = m
+            .members
+            .iter()
+            .filter_map(|x| if let ModelMember::Input { name, .. } = x { Some(name.name.as_str()) } else { None })
+            .collect();
+        ModelFn::new(m, &ins[..3]).unwrap()
+    }
+
+    #[test]
+    fn lanes_match_scalar_bit_for_bit() {
+        let f = momentum();
+        // 1001 rows: not a multiple of 8 nor of ROWS_PER_TASK, so short groups are covered.
+        let rows: Vec<Vec<f64>> =
+            (0..1001).map(|i| vec![5.0 + (i as f64) * 0.037, 1.0 + (i % 17) as f64 * 0.09, (i % 29) as f64 * 0.71]).collect();
+        let lanes = eval_rows(&f, &[], &rows);
+        let scalar = eval_rows_scalar(&f, &[], &rows);
+        assert_eq!(lanes.len(), rows.len());
+        for (i, (a, b)) in lanes.iter().zip(&scalar).enumerate() {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(a), bits(b), "row {i}");
+        }
+        assert!(scalar.iter().flatten().any(|v| *v != 0.0 && v.is_finite()), "the rows computed something");
+    }
+
+    #[test]
+    fn table_aligns_names_and_values() {
+        let u = Unit { dim: crate::units::Dim::NONE, scale: 1.0, offset: 0.0 };
+        let outs = vec![
+            Output { name: "v_i".into(), unit: u, unit_text: "m/s".into() },
+            Output { name: "power".into(), unit: u, unit_text: "W".into() },
+            Output { name: "FM".into(), unit: u, unit_text: "1".into() },
+        ];
+        let t = table_text(&outs, &[Value::Scalar(1.5), Value::Scalar(300.25), Value::Scalar(0.7)]);
+        assert_eq!(t, "v_i   = 1.5    m/s\npower = 300.25 W\nFM    = 0.7\n");
+        let j = json_text(&outs[..1], &[Value::Scalar(f64::NAN)]);
+        assert_eq!(j, "{\n  \"outputs\": {\n    \"v_i\": {\"value\": null, \"unit\": \"m/s\"}\n  }\n}\n");
+    }
+}
