@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use crate::diag::{Diagnostic, FileId, Span};
-use crate::error::Error;
+use crate::error::{count, Error};
 use crate::loader::World;
 use crate::units::Unit;
 
@@ -71,10 +71,13 @@ pub fn read(path: &Path, world: &mut World, inputs: &[Input], diags: &mut Vec<Di
         if rec.len() != columns.len() {
             let end = spans.last().map_or(pos, |s| s.1);
             diags.push(
-                Diagnostic::error("E0746", format!("row {} has {} cells, the header {}", rows.len() + 1, rec.len(), columns.len()))
-                    .at(Span::new(fid, pos, end))
-                    .label("this row")
-                    .hint("every row needs one value per header column"),
+                Diagnostic::error(
+                    "E0746",
+                    format!("row {} has {}, the header {}", rows.len() + 1, count(rec.len() as u64, "cell", "cells"), columns.len()),
+                )
+                .at(Span::new(fid, pos, end))
+                .label("this row")
+                .hint("every row needs one value per header column"),
             );
             bad += 1;
         } else {
