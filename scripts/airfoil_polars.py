@@ -123,7 +123,9 @@ def polar(coords, re):
     fitted = [a for a in ALPHAS if ALPHA_FIT_MIN <= a <= ALPHA_FIT_MAX]
     r = nf.get_aero_from_coordinates(coords, alpha=np.array(fitted), Re=np.full(len(fitted), re), model_size="xlarge")
     fit = {a: (float(cl), float(cd)) for a, cl, cd in zip(fitted, r["CL"], r["CD"])}
-    conf = float(np.min(r["analysis_confidence"]))
+    conf_all = float(np.min(r["analysis_confidence"]))
+    attached = [i for i, a in enumerate(fitted) if -8 <= a <= 8]
+    conf = (conf_all, float(np.min(r["analysis_confidence"][attached])))
     cd_min = min(cd for _, cd in fit.values())
     rows = []
     for a in ALPHAS:
@@ -155,8 +157,8 @@ def main():
             w.writerow(["alpha [deg]", "Re [1]", "cl [1]", "cd [1]"])
             for a, re, cl, cd in rows:
                 w.writerow([fmt(a), fmt(re), fmt(cl), fmt(cd)])
-        lows = ", ".join(f"Re {int(re)}: {c:.2f}" for re, c in zip(REYNOLDS, confs))
-        print(f"{stem}.csv ({title}): {len(rows)} rows; least NeuralFoil confidence in -20..20 deg: {lows}")
+        lows = ", ".join(f"Re {int(re)}: {c[0]:.2f} / {c[1]:.2f}" for re, c in zip(REYNOLDS, confs))
+        print(f"{stem}.csv ({title}): {len(rows)} rows; least NeuralFoil confidence in -20..20 / -8..8 deg: {lows}")
 
 
 if __name__ == "__main__":

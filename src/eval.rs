@@ -476,7 +476,8 @@ fn csv_text(outputs: &[Output], rows: &[Vec<Value>]) -> Result<String, Error> {
 mod tests {
     use super::*;
 
-    fn momentum() -> ModelFn {
+    /// `rotor.forward_flight` with every input an argument, in declaration order.
+    fn forward_flight() -> ModelFn {
         let search = SearchPath::new(&[], None);
         let (world, diags) = loader::load_module("rotor.forward_flight", &search);
         assert!(diags.is_empty(), "{diags:?}");
@@ -486,15 +487,33 @@ mod tests {
             .iter()
             .filter_map(|x| if let ModelMember::Input { name, .. } = x { Some(name.name.as_str()) } else { None })
             .collect();
-        ModelFn::new(m, &ins[..3]).unwrap()
+        assert_eq!(ins.len(), 11, "the operating points below give 11 inputs");
+        ModelFn::new(m, &ins).unwrap()
     }
 
     #[test]
     fn lanes_match_scalar_bit_for_bit() {
-        let f = momentum();
+        let f = forward_flight();
         // 1001 rows: not a multiple of 8 nor of ROWS_PER_TASK, so short groups are covered.
-        let rows: Vec<Vec<f64>> =
-            (0..1001).map(|i| vec![5.0 + (i as f64) * 0.037, 1.0 + (i % 17) as f64 * 0.09, (i % 29) as f64 * 0.71]).collect();
+        // thrust, rho, radius, blades, chord, tip_speed, V_h, V_c, f, Cd0, kappa.
+        let rows: Vec<Vec<f64>> = (0..1001)
+            .map(|i| {
+                let t = i as f64;
+                vec![
+                    5.0 + t * 0.037,
+                    1.0 + (t % 17.0) * 0.01,
+                    0.3 + (t % 7.0) * 0.05,
+                    2.0 + t % 3.0,
+                    0.04,
+                    120.0 + t % 11.0,
+                    (t % 29.0) * 0.71,
+                    (t % 5.0) - 2.0,
+                    0.02,
+                    0.01,
+                    1.15,
+                ]
+            })
+            .collect();
         let lanes = eval_rows(&f, &[], &rows);
         let scalar = eval_rows_scalar(&f, &[], &rows);
         assert_eq!(lanes.len(), rows.len());
