@@ -23,7 +23,8 @@ fn model() -> ModelFn {
     let (world, diags) = rdaa::loader::load_module("rotor.forward_flight", &search);
     assert!(diags.is_empty(), "{}", rdaa::diag::render(&world.sources, &diags));
     let m = &world.models["rotor.forward_flight"].item;
-    let ins: Vec<&str> = m.members.iter().filter_map(|x| if let ModelMember::Input { name, .. } = x { Some(name.name.as_str()) } else { None }).collect();
+    let ins: Vec<&str> =
+        m.members.iter().filter_map(|x| if let ModelMember::Input { name, .. } = x { Some(name.name.as_str()) } else { None }).collect();
     ModelFn::new(m, &ins).expect("rotor.forward_flight compiles")
 }
 
@@ -32,7 +33,19 @@ fn rows() -> Vec<Vec<f64>> {
     (0..ROWS)
         .map(|i| {
             let t = i as f64;
-            vec![10.0 + (t * 0.731) % 60.0, 1.0 + (t % 23.0) * 0.01, 0.3 + (t % 7.0) * 0.05, 2.0 + t % 3.0, 0.04, 120.0 + t % 41.0, (t * 0.37) % 30.0, (t % 9.0) - 4.0, 0.02, 0.01, 1.15]
+            vec![
+                10.0 + (t * 0.731) % 60.0,
+                1.0 + (t % 23.0) * 0.01,
+                0.3 + (t % 7.0) * 0.05,
+                2.0 + t % 3.0,
+                0.04,
+                120.0 + t % 41.0,
+                (t * 0.37) % 30.0,
+                (t % 9.0) - 4.0,
+                0.02,
+                0.01,
+                1.15,
+            ]
         })
         .collect()
 }
@@ -63,5 +76,10 @@ fn main() {
     let ns = |t: f64| t * 1e9 / ROWS as f64;
     println!("scalar loop           {:8.1} ns/row", ns(t_scalar));
     println!("lanes, 1 thread       {:8.1} ns/row   scalar / lanes = {:.2}x", ns(t_lanes1), t_scalar / t_lanes1);
-    println!("lanes, {:2} threads     {:8.1} ns/row   scalar / lanes = {:.2}x", rayon::current_num_threads(), ns(t_lanes), t_scalar / t_lanes);
+    println!(
+        "lanes, {:2} threads     {:8.1} ns/row   scalar / lanes = {:.2}x",
+        rayon::current_num_threads(),
+        ns(t_lanes),
+        t_scalar / t_lanes
+    );
 }

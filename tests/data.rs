@@ -80,7 +80,11 @@ fn symmetric_section_has_odd_lift_and_even_drag() {
 /// The published `;`-separated measurements, as text cells.
 fn published_measurements() -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(repo("data/validation/tmotor28/source/measured_static.csv")).unwrap();
-    text.lines().skip(1).filter(|l| !l.trim().is_empty()).map(|l| l.split(';').filter(|c| !c.trim().is_empty()).map(|c| c.trim().to_string()).collect()).collect()
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split(';').filter(|c| !c.trim().is_empty()).map(|c| c.trim().to_string()).collect())
+        .collect()
 }
 
 #[test]
@@ -125,7 +129,8 @@ fn tmotor_blade_and_polars_are_the_published_ones() {
 
 #[test]
 fn ccblade_case_has_sixty_speeds() {
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(repo("data/validation/ccblade_analytic.json")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(repo("data/validation/ccblade_analytic.json")).unwrap()).unwrap();
     let e = &v["expected_V_1_to_60_m_s"];
     for k in ["V_m_s", "T_N"] {
         assert_eq!(e[k].as_array().map(|a| a.len()), Some(60), "{k}");
