@@ -264,3 +264,19 @@ fn csv_with_fixed_inputs_and_no_rows() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("error[E0743]"), "a column and an argument for one input: {}", stderr(&o));
 }
+
+#[test]
+fn csv_larger_than_the_source_file_limit_is_read() {
+    // Source files are refused over 8 MiB; a batch of operating points may well be larger.
+    let d = tempfile::tempdir().unwrap();
+    let mut s = String::from("thrust [N],rho [kg/m^3],radius [m]\n");
+    let mut n = 0;
+    while s.len() <= 9 << 20 {
+        let t = n as f64;
+        s.push_str(&format!("{:?},{:?},{:?}\n", 20.0 + t * 1e-4, 1.2 + (t % 7.0) * 1e-3, 0.19 + (t % 11.0) * 1e-3));
+        n += 1;
+    }
+    let f = write(d.path(), "big.csv", &s);
+    let out = ok(&["eval", "hover.momentum", "--csv", f.to_str().unwrap()]);
+    assert_eq!(out.lines().count(), n + 1);
+}

@@ -33,7 +33,7 @@ pub struct Table {
 /// point into it. An unreadable file is an I/O error (exit 2); bad content goes to `diags`.
 pub fn read(path: &Path, world: &mut World, inputs: &[Input], diags: &mut Vec<Diagnostic>) -> Result<Table, Error> {
     let shown = crate::loader::shown_path(path);
-    let text = crate::loader::read_source(path).map_err(|why| Error::Io(format!("cannot read the --csv file {shown}: {why}")))?;
+    let text = read_text(path).map_err(|why| Error::Io(format!("cannot read the --csv file {shown}: {why}")))?;
     let fid = world.sources.add(shown.clone(), Some(path.to_path_buf()), text.clone());
     let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(text.as_bytes());
     let mut records = reader.records();
@@ -120,6 +120,28 @@ pub fn read(path: &Path, world: &mut World, inputs: &[Input], diags: &mut Vec<Di
         }
     }
     Ok(Table { columns, rows, row_lines })
+}
+
+/// The largest --csv file read: spans are 32-bit offsets, and a batch this large is better
+/// split anyway.
+const MAX_CSV_BYTES: u64 = 1 << 30;
+
+/// The file's text. Not `loader::read_source`, whose limit is sized for source files: a
+/// CSV of 10^5 operating points with a dozen columns is over 8 MiB.
+fn read_text(path: &Path) -> Result<String, String> {
+    let meta = std::fs::metadata(path).map_err(|e| crate::loader::io_reason(&e))?;
+    if meta.is_dir() {
+        return Err("it is a directory, not a file".into());
+    }
+    if !meta.is_file() {
+        // A device or a pipe could block or never end.
+        return Err("it is not a regular file (a device or a pipe?)".into());
+    }
+    if meta.len() > MAX_CSV_BYTES {
+        return Err(format!("the file is {} bytes, more than the {MAX_CSV_BYTES} bytes `rdaa eval --csv` reads; split it", meta.len()));
+    }
+    let bytes = std::fs::read(path).map_err(|e| crate::loader::io_reason(&e))?;
+    String::from_utf8(bytes).map_err(|e| format!("it is not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()))
 }
 
 /// One header cell `name [unit]` checked against the input it names (its dimension);
