@@ -74,15 +74,17 @@ pub struct CaseResult {
     pub legs: Vec<Vec<f64>>,
     pub mission: Vec<f64>,
     pub steps: u64,
-    /// The first solve that failed, if one did (its result is NaN from there on).
-    pub fault: Option<SolveFault>,
+    /// The first solve or interpolation that failed, if one did (its result is NaN).
+    pub fault: Option<RunFault>,
 }
 
-/// Where a solve failed: which solve (an index into `Program::solve_sites`), why, and when.
+/// Where a solve or an interpolation failed: which (an index into `Program::fault_sites`),
+/// its status code and numbers, and when.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SolveFault {
+pub struct RunFault {
     pub site: usize,
-    pub why: crate::solver::Failure,
+    pub code: f64,
+    pub info: [f64; 2],
     /// None: in the per-design code.
     pub leg: Option<usize>,
     /// None: in the per-leg code.
@@ -91,14 +93,12 @@ pub struct SolveFault {
     pub time: f64,
 }
 
-/// The first solve whose status slot says it failed in the code just run.
-fn failed_solve(p: &Program, slots: &[f64]) -> Option<(usize, crate::solver::Failure)> {
-    p.solve_sites.iter().enumerate().find_map(|(i, s)| {
-        let code = slots[s.status as usize];
-        if code == 0.0 {
-            return None;
-        }
-        crate::solver::Failure::from_code(code, slots[s.info[0] as usize], slots[s.info[1] as usize]).map(|why| (i, why))
+/// The first site whose status slot says it failed in the code just run.
+fn failed_site(p: &Program, slots: &[f64]) -> Option<(usize, f64, [f64; 2])> {
+    p.fault_sites.iter().enumerate().find_map(|(i, s)| {
+        let code = slots[s.status() as usize];
+        let [a, b] = s.info();
+        (code != 0.0).then(|| (i, code, [slots[a as usize], slots[b as usize]]))
     })
 }
 
@@ -139,12 +139,12 @@ enum Track {
 pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> CaseResult {
     let atm = p.atmospheres.as_slice();
     p.design_code.run(slots, atm);
-    let solves = !p.solve_sites.is_empty();
-    let mut fault: Option<SolveFault> = None;
+    let solves = !p.fault_sites.is_empty();
+    let mut fault: Option<RunFault> = None;
     let mut note = |slots: &[f64], leg: Option<usize>, step: Option<u64>, time: f64| {
         if fault.is_none() {
-            if let Some((site, why)) = failed_solve(p, slots) {
-                fault = Some(SolveFault { site, why, leg, step, time });
+            if let Some((site, code, info)) = failed_site(p, slots) {
+                fault = Some(RunFault { site, code, info, leg, step, time });
             }
         }
     };

@@ -35,7 +35,7 @@ pub fn check(study: &Study, results: &[CaseResult]) -> Vec<Diagnostic> {
                         when.push_str(&format!(", step {} (t = {} s)", k + 1, shortest(f.time)));
                     }
                 }
-                out.push(crate::check::solve::failure(&p.solve_sites[f.site], f.why, &when));
+                out.extend(p.fault_sites[f.site].diagnostic(f.code, f.info, &when));
             }
             continue;
         }

@@ -23,6 +23,7 @@ pub mod plot;
 pub mod solver;
 pub mod sweep;
 pub mod syntax;
+pub mod table;
 pub mod thesis;
 pub mod unit_expr;
 pub mod units;

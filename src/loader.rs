@@ -4,6 +4,9 @@
 
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::table::DataTable;
 
 use crate::diag::{shorten, shorten_to, Diagnostic, FileId, Sources, Span, MAX_ECHO_PATH_CHARS};
 use crate::syntax::{self, ast};
@@ -223,6 +226,11 @@ pub struct World {
     pub sweeps: Vec<Sourced<ast::Sweep>>,
     /// Functions defined outside a model: callable from every expression.
     pub functions: Vec<Sourced<ast::Function>>,
+    /// Data tables declared outside a model, read with their file (None when it failed,
+    /// with the error reported).
+    pub tables: Vec<Sourced<LoadedTable>>,
+    /// Each model's own tables, by model id then table name.
+    pub model_tables: HashMap<String, HashMap<String, Arc<DataTable>>>,
     /// The file the user named.
     pub root_file: Option<FileId>,
     /// Every module id a `use` named, loaded or not: a stage of a module that failed to load
@@ -237,6 +245,7 @@ struct Index {
     atmospheres: HashMap<String, usize>,
     pipelines: HashMap<String, usize>,
     functions: HashMap<String, usize>,
+    tables: HashMap<String, usize>,
     studies: HashMap<String, usize>,
     sweeps: HashMap<String, usize>,
 }
@@ -463,8 +472,24 @@ impl<'a> Loader<'a> {
         match item {
             ast::Item::Use(id) => self.use_module(&id, Some(fid)),
             ast::Item::Import(s) => self.import(&s, fid),
+            ast::Item::Table(t) => {
+                let data = self.read_table(&t, fid);
+                let loaded = LoadedTable { decl: t, data };
+                push_unique(&mut self.world.tables, &mut self.world.index.tables, loaded, |x| &x.decl.name, "table", fid, &mut self.errors)
+            }
             ast::Item::Model(m) => {
                 let key = m.id.name.clone();
+                let mut own = HashMap::new();
+                for member in &m.members {
+                    if let ast::ModelMember::Table(t) = member {
+                        if let Some(data) = self.read_table(t, fid) {
+                            own.insert(t.name.name.clone(), data);
+                        }
+                    }
+                }
+                if !own.is_empty() {
+                    self.world.model_tables.insert(key.clone(), own);
+                }
                 if let Some(prev) = self.world.models.get(&key) {
                     if prev.file != fid || prev.item.span != m.span {
                         self.errors.push(
@@ -504,6 +529,34 @@ impl<'a> Loader<'a> {
             }
             ast::Item::Function(x) => {
                 push_unique(&mut self.world.functions, &mut self.world.index.functions, x, |x| &x.name, "function", fid, &mut self.errors)
+            }
+        }
+    }
+
+    /// Reads and parses a table's file, relative to the file that declares it; the text joins
+    /// the sources so errors can point into it.
+    fn read_table(&mut self, t: &ast::TableDecl, fid: FileId) -> Option<Arc<DataTable>> {
+        let base = self.world.sources.get(fid).path.clone().and_then(|p| p.parent().map(Path::to_path_buf)).unwrap_or_default();
+        let path = base.join(&t.path.value);
+        match read_source(&path) {
+            Ok(text) => {
+                let nf = self.world.sources.add(shown_path(&path), Some(canonical(&path)), text);
+                match crate::table::parse(nf, &self.world.sources.get(nf).text) {
+                    Ok(table) => Some(Arc::new(table)),
+                    Err(ds) => {
+                        self.errors.extend(ds);
+                        None
+                    }
+                }
+            }
+            Err(msg) => {
+                self.errors.push(
+                    Diagnostic::error("E0370", format!("cannot read table `{}`: {msg}", shorten_to(&t.path.value, MAX_ECHO_PATH_CHARS)))
+                        .at(t.path.span)
+                        .label(format!("looked for {}", shorten_to(&shown_path(&path), MAX_ECHO_PATH_CHARS)))
+                        .hint("table paths are relative to the file that declares the table"),
+                );
+                None
             }
         }
     }
@@ -642,6 +695,13 @@ fn push_unique<T>(
     }
     index.insert(name(&item).name.clone(), list.len());
     list.push(Sourced { item, file });
+}
+
+/// A declared table and its data.
+#[derive(Clone, Debug)]
+pub struct LoadedTable {
+    pub decl: ast::TableDecl,
+    pub data: Option<Arc<DataTable>>,
 }
 
 /// A path as the user would like to read it: relative to the current folder when inside it.

@@ -7,9 +7,11 @@
 //! are known when the model is checked; the VM never sees an array.
 
 use super::expr::{fits, mismatch, Builder, Operand, Ty, Val, Var};
+use super::fault::{outside_table, FaultSite, InterpSite};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::Expr;
 use crate::syntax::lower::MAX_ARRAY_LEN;
+use crate::table::{ColumnData, DataTable};
 use crate::units::Dim;
 use crate::vm::Bin;
 
@@ -22,6 +24,8 @@ pub static ARRAY_FUNCTIONS: &[(&str, &str)] = &[
     ("trapz", "trapz(y, x): the trapezoid-rule integral of y over x"),
     ("len", "len(a): the length, a dimensionless constant"),
     ("min", "min(a): the smallest element (NaN if any is NaN)"),
+    ("interp", "interp(x, xs, ys): linear interpolation in a table of constants (xs increasing)"),
+    ("interp2", "interp2(x, y, xs, ys, zs): bilinear interpolation in a grid given in long form"),
     ("max", "max(a): the largest element (NaN if any is NaN)"),
 ];
 
@@ -181,7 +185,8 @@ impl Builder {
     /// `linspace`, `sum`, `mean`, `trapz`, `len`, and `min` / `max` of one array.
     pub(super) fn array_function(&mut self, name: &str, vals: &[Val], args: &[Expr], span: Span) -> Option<Val> {
         let want = match name {
-            "linspace" => 3,
+            "linspace" | "interp" => 3,
+            "interp2" => 5,
             "trapz" | "fill" => 2,
             _ => 1,
         };
@@ -191,6 +196,9 @@ impl Builder {
         }
         if name == "linspace" {
             return self.linspace(vals, args, span);
+        }
+        if name == "interp" || name == "interp2" {
+            return self.interp_call(name, vals, args, span);
         }
         if name == "fill" {
             let n = self.length_arg(vals[1], &args[1], "fill", 1)?;
@@ -317,6 +325,204 @@ impl Builder {
         v.ty = Ty::Arr(dim, n as u32);
         Some(v)
     }
+}
+
+impl Builder {
+    /// `table.column`: a column of numbers as a constant array (E0371 for an unknown or
+    /// text column).
+    pub(super) fn table_column(&mut self, t: &DataTable, table: &str, col: &crate::syntax::ast::Ident) -> Option<Val> {
+        let Some(c) = t.column(&col.name) else {
+            let names: Vec<String> = t.names().into_iter().map(str::to_string).collect();
+            let mut d = Diagnostic::error("E0371", format!("table `{table}` has no column `{}`", col.name)).at(col.span);
+            d = match super::expr::closest(&col.name, names.iter()) {
+                Some(s) => d.hint(format!("did you mean `{table}.{s}`?")),
+                None => d.hint(format!("its columns: {}", names.join(", "))),
+            };
+            self.error(d);
+            return None;
+        };
+        let ColumnData::Numbers { dim, values, .. } = &c.data else {
+            self.error(
+                Diagnostic::error("E0371", format!("column `{}` of table `{table}` holds text, not numbers", col.name))
+                    .at(col.span)
+                    .note(c.span, "its header has no unit")
+                    .hint("a column of numbers has its unit in the header: `name [unit]`"),
+            );
+            return None;
+        };
+        let items: Vec<Val> = values.iter().map(|&v| Val::constant(Ty::Num(*dim), v)).collect();
+        let n = items.len() as u32;
+        let mut v = self.make_array(items, col.span)?;
+        v.ty = Ty::Arr(*dim, n);
+        Some(v)
+    }
+
+    /// The constants of an array, for `interp` (E0372 when an element is not a constant).
+    fn constants(&mut self, v: &Val, arg: &Expr, name: &str) -> Option<Vec<f64>> {
+        let out: Option<Vec<f64>> = self.elements(v).iter().map(|e| e.const_value()).collect();
+        if out.is_none() {
+            self.error(
+                Diagnostic::error("E0372", format!("the table of `{name}` must be known when the study is checked"))
+                    .at(arg.span)
+                    .label(format!("this array is {}", v.var.name()))
+                    .hint("interpolate in constant arrays: a table's columns, literals, or arrays computed from constants"),
+            );
+        }
+        out
+    }
+
+    /// `interp(x, xs, ys)` and `interp2(x, y, xs, ys, zs)`: linear in a table of constants.
+    pub(super) fn interp_call(&mut self, name: &str, vals: &[Val], args: &[Expr], span: Span) -> Option<Val> {
+        let two = name == "interp2";
+        let (points, data) = vals.split_at(if two { 2 } else { 1 });
+        let data_args = &args[points.len()..];
+        for (v, a) in data.iter().zip(data_args) {
+            if v.ty.array_len().is_none() {
+                self.error(mismatch(
+                    "E0372",
+                    &format!("`{name}` interpolates in arrays"),
+                    a.span,
+                    &v.ty,
+                    Some("pass the table's columns, e.g. `polar.cl`"),
+                ));
+                return None;
+            }
+        }
+        let n = self.common_length(data, span)?;
+        let cols: Vec<Vec<f64>> = data.iter().zip(data_args).map(|(v, a)| self.constants(v, a, name)).collect::<Option<_>>()?;
+        let dims: Vec<Dim> = data
+            .iter()
+            .map(|v| match v.ty {
+                Ty::Arr(d, _) => d,
+                _ => unreachable!("checked above"),
+            })
+            .collect();
+        let (grid, value_dim) =
+            if two { (self.grid(&cols, n, data_args, span)?, dims[2]) } else { (self.line(&cols, n, &data_args[0])?, dims[1]) };
+        let axis_dims: Vec<Dim> = dims[..points.len()].to_vec();
+        for (k, (p, d)) in points.iter().zip(&axis_dims).enumerate() {
+            // An array of points is mapped below, element by element, with the same check.
+            let ty = if let Ty::Arr(e, _) = p.ty { Ty::Num(e) } else { p.ty };
+            if !fits(&ty, d) {
+                self.error(
+                    mismatch("E0372", &format!("`{name}` looks up a point in {d}"), args[k].span, &p.ty, None)
+                        .note(data_args[k].span, format!("the table's axis is {d}")),
+                );
+                return None;
+            }
+        }
+        let pts: Vec<Val> = points.to_vec();
+        if pts.iter().any(|p| p.ty.array_len().is_some()) {
+            return self.map_n(&pts, span, |me, xs| me.interp_point(&grid, xs, value_dim, span));
+        }
+        self.interp_point(&grid, &pts, value_dim, span)
+    }
+
+    /// The (xs, values) of a 1-D table, xs strictly increasing.
+    fn line(&mut self, cols: &[Vec<f64>], n: u32, xs_arg: &Expr) -> Option<Grid> {
+        let xs = cols[0].clone();
+        if n < 2 || xs.windows(2).any(|w| w[1] <= w[0]) {
+            self.error(
+                Diagnostic::error("E0372", "the first column of an interpolation must have at least two strictly increasing values")
+                    .at(xs_arg.span),
+            );
+            return None;
+        }
+        Some(Grid { xs, ys: Vec::new(), z: cols[1].clone() })
+    }
+
+    /// The grid of a 2-D table given in long form: every (x, y) pair of the grid once.
+    fn grid(&mut self, cols: &[Vec<f64>], n: u32, args: &[Expr], span: Span) -> Option<Grid> {
+        let uniq = |v: &[f64]| {
+            let mut u = v.to_vec();
+            u.sort_by(f64::total_cmp);
+            u.dedup();
+            u
+        };
+        let (xs, ys) = (uniq(&cols[0]), uniq(&cols[1]));
+        let (nx, ny) = (xs.len(), ys.len());
+        let mut z = vec![f64::NAN; nx * ny];
+        let mut seen = vec![false; nx * ny];
+        let complete = nx >= 2
+            && ny >= 2
+            && nx * ny == n as usize
+            && (0..n as usize).all(|k| {
+                let i = xs.partition_point(|&v| v < cols[0][k]);
+                let j = ys.partition_point(|&v| v < cols[1][k]);
+                let at = j * nx + i;
+                let fresh = !seen[at];
+                seen[at] = true;
+                z[at] = cols[2][k];
+                fresh
+            });
+        if !complete {
+            self.error(
+                Diagnostic::error(
+                    "E0373",
+                    format!("the points of `interp2` do not form a full grid: {n} rows, {nx} x values and {ny} y values"),
+                )
+                .at(span)
+                .note(args[0].span, "x")
+                .note(args[1].span, "y")
+                .hint("a 2-D table lists every (x, y) pair of its grid once, at least 2 x 2 (long form: one row per pair)"),
+            );
+            return None;
+        }
+        Some(Grid { xs, ys, z })
+    }
+
+    /// One interpolation at scalar point(s): folded when the point is constant, else an op
+    /// with a status slot for a point outside the table.
+    fn interp_point(&mut self, g: &Grid, pts: &[Val], dim: Dim, span: Span) -> Option<Val> {
+        let ty = Ty::Num(dim);
+        let y = pts.get(1).copied();
+        let spec = |x: u32, y: Option<u32>, status: u32, info: u32| crate::vm::Interp {
+            xs: g.xs.clone(),
+            ys: g.ys.clone(),
+            z: g.z.clone(),
+            x,
+            y,
+            status,
+            info,
+        };
+        let site = |status: u32, info: u32| InterpSite {
+            span,
+            status,
+            info,
+            x: (g.xs[0], g.xs[g.xs.len() - 1], pts[0].ty.dim().unwrap_or(Dim::NONE)),
+            y: y.map(|y| (g.ys[0], g.ys[g.ys.len() - 1], y.ty.dim().unwrap_or(Dim::NONE))),
+        };
+        if let (Some(x), yc) = (pts[0].const_value(), y.map(|v| v.const_value())) {
+            if yc.is_none_or(|c| c.is_some()) {
+                let probe = spec(0, None, 0, 0);
+                let yv = yc.flatten().unwrap_or(0.0);
+                return match probe.at(x, yv) {
+                    Ok(v) => Some(Val::constant(ty, v)),
+                    Err((code, at)) => {
+                        self.error(outside_table(&site(0, 0), code, at, "for every case (the point is a constant)"));
+                        None
+                    }
+                };
+            }
+        }
+        let var = pts.iter().map(|p| p.var).max().unwrap_or(Var::Const).max(Var::Design);
+        let xs = self.slot(pts[0]);
+        let ys = y.map(|v| self.slot(v));
+        let (dst, status, info) = (self.temp(var), self.temp(var), self.temp(var));
+        self.init[status as usize] = 0.0;
+        let index = self.tables.interps.len() as u32;
+        self.tables.interps.push(spec(xs, ys, status, info));
+        self.fault_sites.push(FaultSite::Interp(site(status, info)));
+        self.emit(var, crate::vm::Op::Interp(index, dst));
+        Some(Val { ty, var, op: Operand::Slot(dst) })
+    }
+}
+
+/// A table's grid, as `vm::Interp` holds it.
+struct Grid {
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    z: Vec<f64>,
 }
 
 /// Whether a value fits a declared unit and shape (`m`, `m[11]`, `m[]`).

@@ -190,6 +190,10 @@ pub struct Builder {
     pub nonfinite_consts: Vec<(u32, Span)>,
     /// The user functions a call may name: the world's, and those of the model being inlined.
     pub functions: HashMap<String, Arc<ast::Function>>,
+    /// The tables a path `NAME.column` may read: the world's, and those of the model being
+    /// inlined; and every model's own, to add while it is inlined.
+    pub data: HashMap<String, Arc<crate::table::DataTable>>,
+    pub model_data: Arc<HashMap<String, HashMap<String, Arc<crate::table::DataTable>>>>,
     /// The functions being inlined, innermost last: a call of one of them is a recursion.
     pub(super) calls: Vec<String>,
     /// Calls inlined so far into this builder's code.
@@ -202,8 +206,9 @@ pub struct Builder {
     pub(super) frames: Vec<Frame>,
     /// The elements of every array value (`Operand::Array` indexes this).
     pub(super) arrays: Vec<Vec<Val>>,
-    /// Where each solve of `solves` that runs (was not folded) is, for run-time failures.
-    pub solve_sites: Vec<SolveSite>,
+    /// Where each solve and interpolation that runs (was not folded) is, for run-time
+    /// failures.
+    pub fault_sites: Vec<super::fault::FaultSite>,
 }
 
 impl Default for Builder {
@@ -229,13 +234,15 @@ impl Builder {
             nonfinite_at: HashMap::new(),
             nonfinite_consts: Vec::new(),
             functions: HashMap::new(),
+            data: HashMap::new(),
+            model_data: Arc::new(HashMap::new()),
             calls: Vec::new(),
             inlined: 0,
             departure_spans: std::collections::HashSet::new(),
             tables: vm::Tables::default(),
             frames: Vec::new(),
             arrays: Vec::new(),
-            solve_sites: Vec::new(),
+            fault_sites: Vec::new(),
         }
     }
 
@@ -603,6 +610,11 @@ impl Builder {
                 };
                 self.error(d);
                 return None;
+            }
+        }
+        if parts.len() == 2 {
+            if let Some(t) = self.data.get(&first.name).cloned() {
+                return self.table_column(&t, &first.name, &parts[1]);
             }
         }
         let mut d = Diagnostic::error("E0312", format!("unknown name `{}`", ast::path_name(parts))).at(span);

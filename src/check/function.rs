@@ -63,8 +63,12 @@ impl Builder {
         }
         // Array arguments for parameters declared as single numbers map the function over
         // the arrays' elements (a single number is passed to every element's call).
-        let mapped: Vec<Val> =
-            units.iter().zip(&vals).filter(|((_, unit, _), v)| unit.shape.is_none() && v.ty.array_len().is_some()).map(|(_, v)| *v).collect();
+        let mapped: Vec<Val> = units
+            .iter()
+            .zip(&vals)
+            .filter(|((_, unit, _), v)| unit.shape.is_none() && v.ty.array_len().is_some())
+            .map(|(_, v)| *v)
+            .collect();
         if mapped.is_empty() {
             return self.bind_and_inline(f, &units, &vals, args);
         }
@@ -72,7 +76,15 @@ impl Builder {
         let columns: Vec<Vec<Val>> = units
             .iter()
             .zip(&vals)
-            .map(|((_, unit, _), v)| if unit.shape.is_none() && v.ty.array_len().is_some() { self.elements(v) } else { vec![*v; n as usize] })
+            .map(
+                |((_, unit, _), v)| {
+                    if unit.shape.is_none() && v.ty.array_len().is_some() {
+                        self.elements(v)
+                    } else {
+                        vec![*v; n as usize]
+                    }
+                },
+            )
             .collect();
         let mut items = Vec::with_capacity(n as usize);
         for i in 0..n as usize {

@@ -24,6 +24,7 @@ use crate::units::Dim;
 
 pub mod array;
 pub mod expr;
+pub mod fault;
 mod function;
 pub mod geometry;
 pub mod graph;
@@ -51,6 +52,10 @@ pub struct Context<'w> {
     pub atmosphere_names: HashMap<String, usize>,
     /// The functions defined outside models, callable from every expression.
     functions: HashMap<String, Arc<ast::Function>>,
+    /// The tables declared outside models, readable from every expression, and each
+    /// model's own.
+    data: HashMap<String, Arc<crate::table::DataTable>>,
+    model_data: Arc<HashMap<String, HashMap<String, Arc<crate::table::DataTable>>>>,
     /// The missions that checked, in declaration order.
     pub missions: Vec<MissionData>,
     /// Mission name -> index in `missions`; `None` for one whose errors were reported.
@@ -69,6 +74,8 @@ impl<'w> Context<'w> {
             atmospheres: Arc::new(Vec::new()),
             atmosphere_names: world.atmospheres.iter().enumerate().map(|(i, a)| (a.item.name.name.clone(), i)).collect(),
             functions: world.functions.iter().map(|f| (f.item.name.name.clone(), Arc::new(f.item.clone()))).collect(),
+            data: world.tables.iter().filter_map(|t| Some((t.item.decl.name.name.clone(), Arc::clone(t.item.data.as_ref()?)))).collect(),
+            model_data: Arc::new(world.model_tables.clone()),
             missions: Vec::new(),
             mission_index: HashMap::new(),
             diags: Vec::new(),
@@ -120,6 +127,8 @@ impl<'w> Context<'w> {
     pub fn builder(&self) -> expr::Builder {
         let mut b = expr::Builder::new(self.atmospheres.as_ref().clone());
         b.functions = self.functions.clone();
+        b.data = self.data.clone();
+        b.model_data = Arc::clone(&self.model_data);
         b
     }
 

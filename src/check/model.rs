@@ -62,9 +62,13 @@ pub fn inline(
     };
     m.check_bindings(bindings, &inputs);
     let outer = m.local_functions();
+    let outer_data = m.b.data.clone();
+    if let Some(own) = m.b.model_data.get(&model.id.name).cloned() {
+        m.b.data.extend(own);
+    }
     for member in &model.members {
         let name = match member {
-            ModelMember::Function(_) => None,
+            ModelMember::Function(_) | ModelMember::Table(_) => None,
             ModelMember::Input { name, unit, default } => m.input(name, unit, default.as_ref()).map(|v| (name, v)),
             ModelMember::Output { name, unit } => {
                 m.output(name, unit);
@@ -75,7 +79,7 @@ pub fn inline(
         };
         match (name, member) {
             (Some((name, v)), _) => m.define(name, v),
-            (None, ModelMember::Output { .. } | ModelMember::Function(_)) => {}
+            (None, ModelMember::Output { .. } | ModelMember::Function(_) | ModelMember::Table(_)) => {}
             // A definition that failed poisons its name, so its uses add no follow-on errors.
             (None, ModelMember::Input { name, .. } | ModelMember::Let { name, .. } | ModelMember::Assign { name, .. }) => {
                 m.ok = false;
@@ -87,6 +91,7 @@ pub fn inline(
     }
     m.unassigned_outputs();
     m.b.functions = outer;
+    m.b.data = outer_data;
     m.ok.then_some(m.outputs)
 }
 

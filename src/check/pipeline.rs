@@ -60,8 +60,9 @@ pub struct Program {
     pub op_spans: [Vec<Option<Span>>; 3],
     /// Constant slots that hold a non-finite value, with the expression that folded to it.
     pub nonfinite_consts: Vec<(u32, Span)>,
-    /// The solves that run, with their status slots, so a failure is reported where it is.
-    pub solve_sites: Vec<crate::check::expr::SolveSite>,
+    /// The solves and interpolations that run, with their status slots, so a failure is
+    /// reported where it is.
+    pub fault_sites: Vec<crate::check::fault::FaultSite>,
     /// Slot of each leg quantity, in [`LEG_FIELDS`] then [`LEG_FLAGS`] order.
     pub leg_slots: Vec<u32>,
     pub states: Vec<StateSpec>,
@@ -644,7 +645,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             lane_code,
             op_spans: [design_spans, leg_spans, step_spans],
             nonfinite_consts: std::mem::take(&mut self.b.nonfinite_consts),
-            solve_sites: std::mem::take(&mut self.b.solve_sites),
+            fault_sites: std::mem::take(&mut self.b.fault_sites),
             leg_slots: self.leg_slots,
             states: self.states.into_iter().map(|s| s.0).collect(),
             outputs: self.outputs,

@@ -105,7 +105,7 @@ impl Builder {
         let info = [self.temp(var), self.temp(var)];
         let index = self.tables.solves.len() as u32;
         self.tables.solves.push(vm::Solve { dst, status, info, ..sv });
-        self.solve_sites.push(SolveSite {
+        self.fault_sites.push(super::fault::FaultSite::Solve(SolveSite {
             span,
             unknown: s.var.name.clone(),
             bracket: matches!(s.method, SolveMethod::Bracket(..)),
@@ -113,7 +113,7 @@ impl Builder {
             info,
             unknown_dim: dim,
             residual_dim,
-        });
+        }));
         self.emit(var, Op::Solve(index, dst));
         Some(Val { ty, var, op: Operand::Slot(dst) })
     }
@@ -454,6 +454,12 @@ impl Builder {
             Op::Atmo(_, _, _, h) => {
                 if dd(h).is_some() {
                     return Err("an atmosphere table along the unknown");
+                }
+                None
+            }
+            Op::Interp(..) => {
+                if vm::reads(op, &self.tables).iter().any(|r| d.contains_key(r)) {
+                    return Err("an interpolation in a table along the unknown");
                 }
                 None
             }

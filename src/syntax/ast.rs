@@ -25,6 +25,7 @@ pub enum Item {
     Use(Ident),
     Import(Str),
     Function(Function),
+    Table(TableDecl),
     Model(Model),
     Geometry(Geometry),
     Mission(Mission),
@@ -54,10 +55,20 @@ pub struct Function {
     pub span: Span,
 }
 
+/// `table NAME = "path.csv"`.
+#[derive(Clone, Debug)]
+pub struct TableDecl {
+    pub name: Ident,
+    pub path: Str,
+    pub span: Span,
+}
+
 #[derive(Clone, Debug)]
 pub enum ModelMember {
     /// A function local to the model.
     Function(Function),
+    /// A data table local to the model.
+    Table(TableDecl),
     Input {
         name: Ident,
         unit: UnitExpr,

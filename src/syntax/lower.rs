@@ -47,6 +47,7 @@ impl Lower {
         Some(match rule {
             Rule::use_item => Item::Use(self.ident(it.next()?)),
             Rule::function_item => Item::Function(self.function(it, span)?),
+            Rule::table_item => Item::Table(self.table_decl(it, span)?),
             Rule::import_item => Item::Import(self.string(it.next()?)),
             Rule::model_item => {
                 let id = self.ident(it.next()?);
@@ -239,8 +240,19 @@ impl Lower {
         Some(Function { name, params, ret: ret?, body: body?, span })
     }
 
+    fn table_decl<'a>(&mut self, mut it: impl Iterator<Item = P<'a>>, span: Span) -> Option<TableDecl> {
+        let name = self.ident(it.next()?);
+        let path = self.string(it.next()?);
+        Some(TableDecl { name, path, span })
+    }
+
     fn model_member(&mut self, p: P) -> ModelMember {
         let rule = p.as_rule();
+        if rule == Rule::table_item {
+            let span = self.span(&p);
+            let it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
+            return ModelMember::Table(self.table_decl(it, span).expect("the grammar gives a table its name and path"));
+        }
         if rule == Rule::function_item {
             let span = self.span(&p);
             let it = p.into_inner().filter(|x| !is_kw(x.as_rule()));

@@ -1,0 +1,60 @@
+//! Run-time failures that a program reports where they happen: a solve that finds no root,
+//! an interpolation outside its table. Each site owns a status slot (0 while all is well)
+//! and two slots of numbers for the message; the step loop of a program that has sites
+//! checks them after each code list runs.
+
+use super::expr::SolveSite;
+use crate::diag::{Diagnostic, Span};
+use crate::numfmt::shortest;
+use crate::units::Dim;
+
+/// An interpolation: where, and the table's range on each axis (SI) for the message.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InterpSite {
+    pub span: Span,
+    pub status: u32,
+    pub info: u32,
+    pub x: (f64, f64, Dim),
+    pub y: Option<(f64, f64, Dim)>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum FaultSite {
+    Solve(SolveSite),
+    Interp(InterpSite),
+}
+
+impl FaultSite {
+    pub fn status(&self) -> u32 {
+        match self {
+            FaultSite::Solve(s) => s.status,
+            FaultSite::Interp(s) => s.status,
+        }
+    }
+    pub fn info(&self) -> [u32; 2] {
+        match self {
+            FaultSite::Solve(s) => s.info,
+            FaultSite::Interp(s) => [s.info, s.info],
+        }
+    }
+    /// The diagnostic for status `code` with the numbers `info`, `when` naming the case,
+    /// leg and step. None for a code that is not a failure.
+    pub fn diagnostic(&self, code: f64, info: [f64; 2], when: &str) -> Option<Diagnostic> {
+        match self {
+            FaultSite::Solve(s) => crate::solver::Failure::from_code(code, info[0], info[1]).map(|why| super::solve::failure(s, why, when)),
+            FaultSite::Interp(s) => Some(outside_table(s, code, info[0], when)),
+        }
+    }
+}
+
+/// E0485: an interpolation at a point outside its table (`code` 1/2 below/above in x, 3/4
+/// in y).
+pub fn outside_table(s: &InterpSite, code: f64, at: f64, when: &str) -> Diagnostic {
+    let ((lo, hi, dim), axis) = if code >= 3.0 { (s.y.expect("a 2-D table"), "second") } else { (s.x, "first") };
+    let with = |v: f64| if dim.is_none() { shortest(v) } else { format!("{} {dim}", shortest(v)) };
+    let side = if code == 1.0 || code == 3.0 { "below" } else { "above" };
+    Diagnostic::error("E0485", format!("interpolation outside its table {when}"))
+        .at(s.span)
+        .label(format!("the {axis} coordinate is {}, {side} the table's range {} to {}", with(at), with(lo), with(hi)))
+        .hint("extend the table, or clamp the point explicitly: `interp(clamp(x, xs[0], xs[len(xs) - 1]), xs, ys)`")
+}
