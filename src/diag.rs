@@ -150,6 +150,10 @@ impl Diagnostic {
     pub fn error(code: &'static str, message: impl Into<String>) -> Diagnostic {
         Diagnostic { severity: Severity::Error, code, message: message.into(), span: None, label: None, notes: Vec::new(), hint: None }
     }
+    /// A diagnostic that does not stop the command (`warning[E....]`).
+    pub fn warning(code: &'static str, message: impl Into<String>) -> Diagnostic {
+        Diagnostic { severity: Severity::Warning, ..Diagnostic::error(code, message) }
+    }
     pub fn at(mut self, span: Span) -> Self {
         self.span = Some(span);
         self

@@ -29,6 +29,7 @@ pub mod mission;
 pub mod model;
 pub mod model_fn;
 pub mod pipeline;
+pub mod require;
 pub mod study;
 pub mod sweep;
 

@@ -12,6 +12,7 @@ use crate::check::geometry::{self, GeometryDef};
 pub use crate::check::graph::PipelineGraph;
 use crate::check::graph::{self, refs, refs_poisoned, Node};
 use crate::check::mission::{dim3, LEG_FIELDS, LEG_FLAGS};
+use crate::check::require::{self, Requirement};
 use crate::check::{model, si_label, source_text, Context, Departure};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{self, Expr, ExprKind, PipelineMember, Reduction};
@@ -68,6 +69,8 @@ pub struct Program {
     pub design_inputs: Vec<(String, u32)>,
     pub atmospheres: Arc<Vec<Atmosphere>>,
     pub names: Vec<String>,
+    /// The pipeline's `require`s, in declaration order.
+    pub requires: Vec<Requirement>,
 }
 
 impl Program {
@@ -103,7 +106,7 @@ pub struct Compiled {
 }
 
 /// Columns `legs.csv`, `missions.csv` and `points.csv` already have: no output may be named so.
-const TABLE_COLUMNS: [&str; 16] = [
+const TABLE_COLUMNS: [&str; 19] = [
     "case",
     "geometry",
     "mission",
@@ -120,6 +123,9 @@ const TABLE_COLUMNS: [&str; 16] = [
     "point",
     "cost",
     "feasible",
+    "violated",
+    "violated_leg",
+    "violated_time_s",
 ];
 
 /// Compiles `pipe` for geometry `g`; `design_inputs` name the geometry parameters (`mass`)
@@ -140,6 +146,7 @@ pub fn compile(cx: &Context, pipe: &ast::Pipeline, g: &GeometryDef, design_input
     let node_index = first_index(&nodes);
     let sinks = pc.rates_and_outputs(&node_index);
     pc.check_outputs();
+    pc.requires = require::pipeline(&mut pc.b, &pc.scope, pipe);
     let graph = PipelineGraph { name: pipe.name.name.clone(), nodes, sinks };
     if !pc.b.diags.is_empty() {
         return Compiled { program: None, diags: pc.b.diags, departures: pc.b.departures, graph: Some(graph) };
@@ -174,6 +181,7 @@ struct PipelineCompiler<'c, 'w> {
     rate_spans: HashMap<usize, Span>,
     /// A stage was skipped because its module failed to load: the loader said why.
     reported_by_loader: bool,
+    requires: Vec<Requirement>,
 }
 
 impl<'c, 'w> PipelineCompiler<'c, 'w> {
@@ -190,6 +198,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             outputs: Vec::new(),
             rate_spans: HashMap::new(),
             reported_by_loader: false,
+            requires: Vec::new(),
         }
     }
 
@@ -596,6 +605,9 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         for o in &self.outputs {
             *outside.entry(o.slot).or_default() += 1;
         }
+        for r in &self.requires {
+            *outside.entry(r.slot).or_default() += 1;
+        }
         for (s, _, _) in &self.states {
             *outside.entry(s.init).or_default() += 1;
             if let Some(r) = s.rate {
@@ -636,6 +648,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             design_inputs,
             atmospheres: Arc::clone(&self.cx.atmospheres),
             names: self.b.names,
+            requires: self.requires,
         };
         (program, self.b.departures)
     }

@@ -6,6 +6,7 @@ use std::collections::HashMap;
 use crate::check::expr::{closest, Departure};
 use crate::check::mission::{integrator_step, MissionData};
 use crate::check::pipeline::{self, OutputSpec, PipelineGraph, Program};
+use crate::check::require::{self, StudyRequires};
 use crate::check::{geometry, Context};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast;
@@ -32,6 +33,8 @@ pub struct Study {
     pub cases: Vec<Case>,
     pub departures: Vec<Departure>,
     pub graphs: Vec<PipelineGraph>,
+    /// The study's own `require`s, compiled per program.
+    pub requires: StudyRequires,
 }
 
 /// Plans the study named `which` (or the only one); None when the world has none to plan or
@@ -101,6 +104,7 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<Study> {
         }
     }
     check_output_dims(cx, &programs);
+    let requires = require::study(cx, s, &programs);
     Some(Study {
         name: s.name.name.clone(),
         title: s.title.as_ref().map(|t| t.value.clone()).unwrap_or_default(),
@@ -110,6 +114,7 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<Study> {
         cases,
         departures: cx.departures(),
         graphs,
+        requires,
     })
 }
 

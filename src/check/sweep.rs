@@ -569,6 +569,7 @@ fn post_results(
         let s = post.slot(v);
         constraints.push((n.name.clone(), s));
     }
+    constraints.extend(crate::check::require::sweep(post, &scope, sw, program));
     let rank = match &sw.rank {
         Some(e) => count(post, e, "rank").filter(|n| *n >= 1).map_or(100, |n| n as usize),
         None => 100,

@@ -181,6 +181,15 @@ pub enum PipelineMember {
     Let { name: Ident, unit: Option<UnitExpr>, value: Expr },
     Rate { name: Ident, value: Expr },
     Output { name: Ident, reduction: Reduction, reduction_span: Span, value: Expr, unit: Option<UnitExpr> },
+    Require(Require),
+}
+
+/// `require NAME: CONDITION`, in a pipeline, a study or a sweep.
+#[derive(Clone, Debug)]
+pub struct Require {
+    pub name: Ident,
+    pub cond: Expr,
+    pub span: Span,
 }
 
 #[derive(Clone, Debug)]
@@ -190,6 +199,7 @@ pub struct Study {
     pub step: Option<Expr>,
     pub runs: Vec<Run>,
     pub span: Span,
+    pub requires: Vec<Require>,
 }
 
 #[derive(Clone, Debug)]
@@ -326,6 +336,7 @@ pub struct Sweep {
     pub constraints: Vec<(Ident, Expr)>,
     pub rank: Option<Expr>,
     pub span: Span,
+    pub requires: Vec<Require>,
 }
 
 #[derive(Clone, Debug)]

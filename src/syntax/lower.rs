@@ -108,10 +108,11 @@ impl Lower {
             }
             Rule::study_item => {
                 let name = self.ident(it.next()?);
-                let (mut title, mut step, mut runs) = (None, None, Vec::new());
+                let (mut title, mut step, mut runs, mut requires) = (None, None, Vec::new(), Vec::new());
                 for m in it {
                     match m.as_rule() {
                         Rule::string => title = Some(self.string(m)),
+                        Rule::require_def => requires.push(self.require(m)),
                         Rule::integrator_def => {
                             let e = m.into_inner().find(|x| x.as_rule() == Rule::expr)?;
                             step = Some(self.expr(e));
@@ -119,7 +120,7 @@ impl Lower {
                         _ => runs.push(self.run(m)),
                     }
                 }
-                Item::Study(Study { name, title, step, runs, span })
+                Item::Study(Study { name, title, step, runs, span, requires })
             }
             Rule::sweep_item => Item::Sweep(Box::new(self.sweep(it, span)?)),
             _ => return None,
@@ -142,6 +143,7 @@ impl Lower {
             constraints: Vec::new(),
             rank: None,
             span,
+            requires: Vec::new(),
         };
         for m in it {
             let mspan = self.span(&m);
@@ -201,6 +203,7 @@ impl Lower {
                     let n = self.ident(ci.next()?);
                     sw.constraints.push((n, self.expr(ci.next()?)));
                 }
+                Rule::require_def => sw.requires.push(self.require(m)),
                 Rule::rank_def => sw.rank = m.into_inner().find(|x| x.as_rule() == Rule::expr).map(|e| self.expr(e)),
                 _ => {}
             }
@@ -306,7 +309,18 @@ impl Lower {
         Leg { kind, label, to, duration: duration.unwrap(), length, span }
     }
 
+    /// `require NAME: CONDITION`.
+    fn require(&mut self, p: P) -> Require {
+        let span = self.span(&p);
+        let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
+        let name = self.ident(it.next().unwrap());
+        Require { name, cond: self.expr(it.next().unwrap()), span }
+    }
+
     fn pipeline_member(&mut self, p: P) -> PipelineMember {
+        if p.as_rule() == Rule::require_def {
+            return PipelineMember::Require(self.require(p));
+        }
         let span = self.span(&p);
         let rule = p.as_rule();
         let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
@@ -718,5 +732,6 @@ fn is_kw(r: Rule) -> bool {
             | cost_kw
             | constraint_kw
             | rank_kw
+            | require_kw
     )
 }

@@ -291,6 +291,7 @@ fn rule_name(r: &Rule) -> Option<&'static str> {
         binding => "an input binding `name = expression`",
         rate_decl | rate_kw => "`rate`",
         output_def | output_kw => "`output`",
+        require_def | require_kw => "`require NAME: condition`",
         reduction | last_kw | first_kw | sum_kw | mean_kw | integral_kw | min_kw | max_kw | end_kw => {
             "a reduction (`last`, `first`, `sum`, `mean`, `integral`, `min`, `max`, `end`)"
         }
