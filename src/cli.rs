@@ -67,7 +67,7 @@ pub enum Command {
     },
     /// Run a study and write legs and missions tables.
     #[command(
-        after_help = "Examples:\n  rdaa run studies/thesis.rdaa\n  rdaa run studies/thesis.rdaa --out results/ --format json\n  rdaa run studies/thesis.rdaa --threads 1 --quiet --out results/"
+        after_help = "Examples:\n  rdaa run studies/thesis.rdaa\n  rdaa run studies/thesis.rdaa --out results/ --format json\n  rdaa run studies/thesis.rdaa --threads 1 --quiet --out results/\n  rdaa run studies/uav_challenge.rdaa --strict   # exit 1 if a design fails a requirement"
     )]
     Run {
         /// The study file to run.
@@ -85,6 +85,9 @@ pub enum Command {
         /// Which study, when the file defines several.
         #[arg(long)]
         study: Option<String>,
+        /// Exit with 1 (after writing the tables) when any case fails a requirement.
+        #[arg(long)]
+        strict: bool,
     },
     /// Print the stage graph of the study's pipelines as Graphviz DOT.
     #[command(after_help = "Examples:\n  rdaa graph studies/thesis.rdaa\n  rdaa graph studies/thesis.rdaa | dot -Tpng > stages.png")]
@@ -318,7 +321,10 @@ fn command_line() -> String {
 fn dispatch(cli: &Cli) -> Result<(), Error> {
     match &cli.command {
         Command::Check { file, departures, study } => cmd_check(&cli.global, file, *departures, study.as_deref()),
-        Command::Run { file, out, format, quiet, study } => cmd_run(&cli.global, file, out.as_deref(), *format, *quiet, study.as_deref()),
+        Command::Run { file, out, format, quiet, study, strict } => {
+            let how = RunArgs { format: *format, quiet: *quiet, strict: *strict };
+            cmd_run(&cli.global, file, out.as_deref(), &how, study.as_deref())
+        }
         Command::Graph { file, study } => cmd_graph(&cli.global, file, study.as_deref()),
         Command::Models { prefix } => cmd_models(&cli.global, prefix.as_deref()),
         Command::Units => cmd_units(),
@@ -455,7 +461,15 @@ mod study_dep {
     }
 }
 
-fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: bool, which: Option<&str>) -> Result<(), Error> {
+/// How `rdaa run` writes and reports.
+struct RunArgs {
+    format: Format,
+    quiet: bool,
+    strict: bool,
+}
+
+fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, how: &RunArgs, which: Option<&str>) -> Result<(), Error> {
+    let (format, quiet) = (how.format, how.quiet);
     let (world, st) = load_and_check(g, file, which)?;
     let st = st.ok_or_else(|| no_study(file))?;
     let _lock = out.map(|dir| crate::output::lock_folder(dir, &command_line())).transpose()?;
@@ -478,15 +492,31 @@ fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: b
         let title = if st.title.is_empty() { String::new() } else { format!(": {}", st.title) };
         say(&format!("study {}{title}\n", st.name))?;
         say(&crate::output::summary(&st, &results))?;
+        say(&crate::output::feasibility(&st, &results))?;
         for p in written {
             say(&format!("wrote {}\n", p.display()))?;
         }
     }
-    if not_finite.is_empty() {
-        Ok(())
-    } else {
-        Err(Error::Study { rendered: diag::render(&world.sources, &not_finite), message: None })
+    if !not_finite.is_empty() {
+        return Err(Error::Study { rendered: diag::render(&world.sources, &not_finite), message: None });
     }
+    if how.strict {
+        strict_verdict(&st, &results)?;
+    }
+    Ok(())
+}
+
+/// `--strict`: an error naming how many cases failed a requirement, if any did.
+fn strict_verdict(st: &crate::check::Study, results: &[crate::exec::CaseResult]) -> Result<(), Error> {
+    let verdicts = crate::check::require::verdicts(st, results);
+    let failed: Vec<&crate::check::require::Violated> = verdicts.iter().filter_map(|v| v.violated.as_ref()).collect();
+    let Some(first) = failed.first() else { return Ok(()) };
+    Err(Error::study(format!(
+        "{} of {} cases are infeasible (--strict); the first fails `{}`",
+        failed.len(),
+        verdicts.len(),
+        first.requirement
+    )))
 }
 
 fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> Result<(), Error> {

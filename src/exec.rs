@@ -5,6 +5,7 @@
 
 use rayon::prelude::*;
 
+use crate::check::expr::Var;
 use crate::check::{MissionData, Program, Study};
 use crate::syntax::ast::Reduction;
 use crate::vm::{Lane, LANES};
@@ -74,6 +75,8 @@ pub struct CaseResult {
     pub legs: Vec<Vec<f64>>,
     pub mission: Vec<f64>,
     pub steps: u64,
+    /// The first step at which a requirement of the pipeline did not hold.
+    pub violation: Option<Violation>,
 }
 
 /// Number of steps of a leg and the length of its last step. A leg always takes at least
@@ -150,16 +153,19 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
     let mut mission_acc = vec![Acc::EMPTY; nout];
     let mut legs = Vec::with_capacity(m.legs.len());
     let mut total_steps = 0;
+    let mut watch = Watch::new(p);
     for leg in &m.legs {
         for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
             slots[*slot as usize] = v;
         }
         p.leg_code.run(slots, atm);
+        watch.leg();
         let mut acc = vec![Acc::EMPTY; nout];
         let (n, last_dt) = steps_of(leg.duration, dt);
         for k in 0..n {
             let h = if k + 1 == n { last_dt } else { dt };
             p.step_code.run(slots, atm);
+            watch.step(slots, h);
             if k == 0 {
                 for &(i, s) in &firsts {
                     acc[i].first = slots[s as usize];
@@ -224,13 +230,14 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
             _ => mission_acc[i].value(o.reduction),
         })
         .collect();
-    CaseResult { legs, mission, steps: total_steps }
+    let violation = watch.finish(slots, |s| p.step_code.run(s, atm));
+    CaseResult { legs, mission, steps: total_steps, violation }
 }
 
 /// Mission-level outputs of one program over one mission for `LANES` design points at once
 /// (sweeps). `slots` holds the program's slots per lane, design inputs already set.
-/// Each lane's results are bit-identical to [`run_design`] for that lane.
-pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lane]) -> Vec<Lane> {
+/// Each lane's results (and first violation) are bit-identical to [`run_design`] for that lane.
+pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lane]) -> (Vec<Lane>, [Option<Violation>; LANES]) {
     let atm = p.atmospheres.as_slice();
     p.lane_code[0].run_lanes(slots, atm);
     for s in &p.states {
@@ -254,15 +261,18 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
     let mut first: Vec<Lane> = vec![[f64::NAN; LANES]; nout];
     let mut last: Vec<Lane> = vec![[f64::NAN; LANES]; nout];
     let mut started = false;
+    let mut watch = LaneWatch::new(p);
     for leg in &m.legs {
         for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
             slots[*slot as usize] = [v; LANES];
         }
         p.lane_code[1].run_lanes(slots, atm);
+        watch.leg();
         let (n, last_dt) = steps_of(leg.duration, dt);
         for k in 0..n {
             let h = if k + 1 == n { last_dt } else { dt };
             p.lane_code[2].run_lanes(slots, atm);
+            watch.step(slots, h);
             if !started {
                 for (i, o) in p.outputs.iter().enumerate() {
                     first[i] = slots[o.slot as usize];
@@ -293,7 +303,8 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
             }
         }
     }
-    p.outputs
+    let outputs = p
+        .outputs
         .iter()
         .enumerate()
         .map(|(i, o)| match (o.state, o.reduction) {
@@ -308,7 +319,9 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
                 r
             }
         })
-        .collect()
+        .collect();
+    let violations = watch.finish(slots, |s| p.lane_code[2].run_lanes(s, atm));
+    (outputs, violations)
 }
 
 /// Runs every case of the study, in parallel, results in case order.
@@ -318,6 +331,159 @@ pub fn run_study(study: &Study) -> Vec<CaseResult> {
         .par_iter()
         .map_init(Vec::new, |slots, c| run_case(&study.programs[c.program], &study.missions[c.mission], study.step, slots))
         .collect()
+}
+
+// ---------------------------------------------------------------- requirements
+
+/// Where a case first failed a requirement of its pipeline: the requirement (index into
+/// `Program::requires`), the leg (index into the mission's legs) and the mission time in
+/// seconds at the start of that step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Violation {
+    pub require: usize,
+    pub leg: usize,
+    pub time: f64,
+}
+
+/// A pipeline's requirements split by when they can change, each list in declaration
+/// order: at a step, the first false requirement of the list is the violation.
+struct WatchLists {
+    /// Every requirement: the mission's first step.
+    all: Vec<(usize, u32)>,
+    /// Per-leg and per-step ones: the first step of a leg.
+    leg: Vec<(usize, u32)>,
+    /// Per-step ones: every other step, and once more after the last step.
+    step: Vec<(usize, u32)>,
+}
+
+impl WatchLists {
+    fn new(p: &Program) -> WatchLists {
+        let of = |keep: &dyn Fn(Var) -> bool| -> Vec<(usize, u32)> {
+            p.requires.iter().enumerate().filter(|(_, r)| keep(r.var)).map(|(i, r)| (i, r.slot)).collect()
+        };
+        WatchLists { all: of(&|_| true), leg: of(&|v| v >= Var::Leg), step: of(&|v| v == Var::Step) }
+    }
+
+    /// The list to check at a step; `legs` counts the legs started so far.
+    fn at(&self, legs: usize, first_step_of_leg: bool) -> &[(usize, u32)] {
+        match (legs, first_step_of_leg) {
+            (1, true) => &self.all,
+            (_, true) => &self.leg,
+            _ => &self.step,
+        }
+    }
+}
+
+/// Follows one case's requirements through its steps; the step loop calls [`Watch::leg`]
+/// when a leg starts and [`Watch::step`] after each step's code, before the states move.
+struct Watch {
+    lists: WatchLists,
+    /// Still looking: there are requirements and none has failed yet.
+    on: bool,
+    legs: usize,
+    first_step: bool,
+    time: f64,
+    first: Option<Violation>,
+}
+
+impl Watch {
+    fn new(p: &Program) -> Watch {
+        Watch { lists: WatchLists::new(p), on: !p.requires.is_empty(), legs: 0, first_step: false, time: 0.0, first: None }
+    }
+
+    #[inline(always)]
+    fn leg(&mut self) {
+        self.legs += 1;
+        self.first_step = true;
+    }
+
+    #[inline(always)]
+    fn step(&mut self, slots: &[f64], h: f64) {
+        if !self.on {
+            return;
+        }
+        self.check(slots);
+        self.first_step = false;
+        self.time += h;
+    }
+
+    fn check(&mut self, slots: &[f64]) {
+        let list = self.lists.at(self.legs, self.first_step);
+        if let Some(&(require, _)) = list.iter().find(|(_, s)| slots[*s as usize] == 0.0) {
+            self.first = Some(Violation { require, leg: self.legs - 1, time: self.time });
+            self.on = false;
+        }
+    }
+
+    /// The first violation, after checking the per-step requirements once more on the
+    /// final states (the last step's update is not seen by any step's code). `step_code`
+    /// runs on a copy, so the outputs read from `slots` are untouched.
+    fn finish(mut self, slots: &[f64], step_code: impl FnOnce(&mut [f64])) -> Option<Violation> {
+        if self.on && self.legs > 0 && !self.lists.step.is_empty() {
+            let mut end = slots.to_vec();
+            step_code(&mut end);
+            self.first_step = false;
+            self.check(&end);
+        }
+        self.first
+    }
+}
+
+/// [`Watch`] for `LANES` designs at once: the same checks, lane by lane.
+struct LaneWatch {
+    lists: WatchLists,
+    /// Lanes without a violation yet (0 when there are no requirements).
+    open: usize,
+    legs: usize,
+    first_step: bool,
+    time: f64,
+    first: [Option<Violation>; LANES],
+}
+
+impl LaneWatch {
+    fn new(p: &Program) -> LaneWatch {
+        let open = if p.requires.is_empty() { 0 } else { LANES };
+        LaneWatch { lists: WatchLists::new(p), open, legs: 0, first_step: false, time: 0.0, first: [None; LANES] }
+    }
+
+    #[inline(always)]
+    fn leg(&mut self) {
+        self.legs += 1;
+        self.first_step = true;
+    }
+
+    #[inline(always)]
+    fn step(&mut self, slots: &[Lane], h: f64) {
+        if self.open == 0 {
+            return;
+        }
+        self.check(slots);
+        self.first_step = false;
+        self.time += h;
+    }
+
+    fn check(&mut self, slots: &[Lane]) {
+        let list = self.lists.at(self.legs, self.first_step);
+        for &(require, s) in list {
+            let v = &slots[s as usize];
+            for l in 0..LANES {
+                if self.first[l].is_none() && v[l] == 0.0 {
+                    self.first[l] = Some(Violation { require, leg: self.legs - 1, time: self.time });
+                    self.open -= 1;
+                }
+            }
+        }
+    }
+
+    fn finish(mut self, slots: &[Lane], step_code: impl FnOnce(&mut [Lane])) -> [Option<Violation>; LANES] {
+        if self.open > 0 && self.legs > 0 && !self.lists.step.is_empty() {
+            let mut end = slots.to_vec();
+            step_code(&mut end);
+            self.first_step = false;
+            self.check(&end);
+        }
+        self.first
+    }
 }
 
 #[cfg(test)]

@@ -21,6 +21,8 @@ pub enum Cell {
     Text(String),
     Int(i64),
     Num(f64),
+    /// `true` / `false` (a JSON boolean).
+    Bool(bool),
 }
 
 impl Cell {
@@ -29,6 +31,7 @@ impl Cell {
             Cell::Text(s) => s.clone(),
             Cell::Int(i) => i.to_string(),
             Cell::Num(x) => crate::numfmt::shortest(*x),
+            Cell::Bool(b) => b.to_string(),
         }
     }
     fn json(&self) -> serde_json::Value {
@@ -36,6 +39,7 @@ impl Cell {
             Cell::Text(s) => serde_json::Value::String(s.clone()),
             Cell::Int(i) => serde_json::Value::from(*i),
             Cell::Num(x) => serde_json::Number::from_f64(*x).map(serde_json::Value::Number).unwrap_or(serde_json::Value::Null),
+            Cell::Bool(b) => serde_json::Value::Bool(*b),
         }
     }
 }
@@ -112,7 +116,57 @@ pub fn missions_table(study: &Study, results: &[CaseResult]) -> Table {
         row.extend(fill(p, &r.mission, &extra));
         t.rows.push(row);
     }
+    feasibility_columns(study, results, &mut t);
     t
+}
+
+/// `feasible`, `violated`, `violated_leg` and `violated_time_s` after the outputs, only
+/// when the study has requirements (so the tables of a study without any stay as they were).
+fn feasibility_columns(study: &Study, results: &[CaseResult], t: &mut Table) {
+    if !study.has_requirements() {
+        return;
+    }
+    for (c, u) in [("feasible", ""), ("violated", ""), ("violated_leg", ""), ("violated_time_s", "s")] {
+        t.columns.push((c.into(), u.into()));
+    }
+    let empty = || Cell::Text(String::new());
+    for (row, v) in t.rows.iter_mut().zip(crate::check::require::verdicts(study, results)) {
+        row.push(Cell::Bool(v.violated.is_none()));
+        match v.violated {
+            None => row.extend([empty(), empty(), empty()]),
+            Some(x) => {
+                row.push(Cell::Text(x.requirement));
+                match x.at {
+                    Some((leg, _, time)) => row.extend([Cell::Int(leg as i64), Cell::Num(time)]),
+                    None => row.extend([empty(), empty()]),
+                }
+            }
+        }
+    }
+}
+
+/// Per case, whether it met its requirements and, if not, the first violation; empty when
+/// the study has none.
+pub fn feasibility(study: &Study, results: &[CaseResult]) -> String {
+    if !study.has_requirements() {
+        return String::new();
+    }
+    let mut out = String::from("\nrequirements\n");
+    for (c, v) in study.cases.iter().zip(crate::check::require::verdicts(study, results)) {
+        let case = format!("{} / {} over {}", c.case, c.geometry, study.missions[c.mission].name);
+        let verdict = match v.violated {
+            None => "feasible".to_string(),
+            Some(x) => match x.at {
+                Some((leg, label, time)) => {
+                    let label = if label.is_empty() { String::new() } else { format!(" \"{label}\"") };
+                    format!("infeasible: `{}` fails in leg {leg}{label} at t = {} s", x.requirement, crate::numfmt::shortest(time))
+                }
+                None => format!("infeasible: `{}` fails", x.requirement),
+            },
+        };
+        out.push_str(&format!("  {case}: {verdict}\n"));
+    }
+    out
 }
 
 /// Union of output names over all pipelines, in first-seen order, each shown in the unit of

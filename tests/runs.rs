@@ -1,6 +1,7 @@
 //! Study fixtures that carry their expected results: every `tests/fixtures/runs/*.rdaa`
-//! has lines `// expect: PIPELINE/GEOMETRY/MISSION OUTPUT = VALUE [± TOL]`, checked against
-//! the mission-level outputs of a run (in the output's display unit).
+//! has lines `// expect: PIPELINE/GEOMETRY/MISSION COLUMN = VALUE [± TOL]`, checked against
+//! the `missions` table of a run (outputs in their display unit). A VALUE that is not a
+//! number (`false`, `charge`, or nothing) is compared with the cell as CSV writes it.
 
 use std::path::Path;
 
@@ -9,8 +10,14 @@ struct Expect {
     geometry: String,
     mission: String,
     output: String,
-    value: f64,
+    value: Value,
     tol: f64,
+}
+
+#[derive(Debug)]
+enum Value {
+    Num(f64),
+    Text(String),
 }
 
 fn expectations(text: &str) -> Vec<Expect> {
@@ -23,8 +30,11 @@ fn expectations(text: &str) -> Vec<Expect> {
             let output = lw.next().unwrap().to_string();
             let parts: Vec<&str> = key.split('/').collect();
             let (v, tol) = match rhs.split_once('±') {
-                Some((v, t)) => (v.trim().parse().unwrap(), t.trim().parse().unwrap()),
-                None => (rhs.trim().parse().unwrap(), 0.0),
+                Some((v, t)) => (Value::Num(v.trim().parse().unwrap()), t.trim().parse().unwrap()),
+                None => match rhs.trim().parse() {
+                    Ok(x) => (Value::Num(x), 0.0),
+                    Err(_) => (Value::Text(rhs.trim().to_string()), 0.0),
+                },
             };
             Expect { case: parts[0].into(), geometry: parts[1].into(), mission: parts[2].into(), output, value: v, tol }
         })
@@ -62,15 +72,17 @@ fn run_fixtures_meet_their_expectations() {
                 };
                 t(0) == e.case && t(1) == e.geometry && t(2) == e.mission
             });
-            let got = row.zip(col(&e.output)).map(|(r, i)| match &r[i] {
-                rdaa::output::Cell::Num(x) => *x,
-                rdaa::output::Cell::Int(i) => *i as f64,
-                _ => f64::NAN,
-            });
-            match got {
-                Some(x) if (x - e.value).abs() <= e.tol => {}
+            let cell = row.zip(col(&e.output)).map(|(r, i)| &r[i]);
+            let met = match (&e.value, cell) {
+                (Value::Num(v), Some(rdaa::output::Cell::Num(x))) => (x - v).abs() <= e.tol,
+                (Value::Num(v), Some(rdaa::output::Cell::Int(i))) => (*i as f64 - v).abs() <= e.tol,
+                (Value::Text(t), Some(c)) => &c.csv() == t,
+                _ => false,
+            };
+            match cell.map(|c| c.csv()) {
+                _ if met => {}
                 other => failures.push(format!(
-                    "{}: {}/{}/{} {} = {:?}, expected {} ± {}",
+                    "{}: {}/{}/{} {} = {:?}, expected {:?} ± {}",
                     f.file_name().unwrap().to_string_lossy(),
                     e.case,
                     e.geometry,

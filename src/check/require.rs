@@ -342,3 +342,50 @@ impl SweepPlan {
         format!("{}.{}", self.missions[k / nreq].name, self.program.requires[k % nreq].name)
     }
 }
+
+/// Whether a case of a study met every requirement, and if not, the first it failed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verdict {
+    /// None: feasible.
+    pub violated: Option<Violated>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Violated {
+    pub requirement: String,
+    /// For a pipeline requirement: the leg (its 1-based index and label) and the mission
+    /// time in seconds at the step where it first failed.
+    pub at: Option<(usize, String, f64)>,
+}
+
+impl crate::check::Study {
+    /// Whether any program or the study itself has a requirement (the tables then get the
+    /// feasibility columns).
+    pub fn has_requirements(&self) -> bool {
+        !self.requires.is_empty() || self.programs.iter().any(|p| !p.requires.is_empty())
+    }
+}
+
+/// The verdict of every case: its pipeline's first violation in time, else the first study
+/// requirement (in declaration order) its mission-level outputs fail.
+pub fn verdicts(study: &crate::check::Study, results: &[crate::exec::CaseResult]) -> Vec<Verdict> {
+    study
+        .cases
+        .iter()
+        .zip(results)
+        .map(|(c, r)| {
+            let p = &study.programs[c.program];
+            let violated = match r.violation {
+                Some(v) => {
+                    let leg = &study.missions[c.mission].legs[v.leg];
+                    Some(Violated { requirement: p.requires[v.require].name.clone(), at: Some((leg.index, leg.label.clone(), v.time)) })
+                }
+                None => study
+                    .requires
+                    .first_violated(c.program, &r.mission)
+                    .map(|i| Violated { requirement: study.requires.names[i].clone(), at: None }),
+            };
+            Verdict { violated }
+        })
+        .collect()
+}

@@ -7,6 +7,7 @@
 //! same bytes.
 
 use crate::check::sweep::SweepPlan;
+use crate::exec::Violation;
 use crate::vm::{Lane, LANES};
 
 pub mod optimize;
@@ -54,6 +55,7 @@ impl<'a> Evaluator<'a> {
         // Spare lanes repeat the last point, so they compute ordinary numbers.
         let values: Vec<&[f64]> = (0..LANES).map(|l| points[l.min(n - 1)].1.as_slice()).collect();
         let mut mission_out: Vec<Vec<Lane>> = Vec::with_capacity(p.missions.len());
+        let mut violations: Vec<[Option<Violation>; LANES]> = Vec::with_capacity(p.missions.len());
         for m in &p.missions {
             self.lanes.clear();
             self.lanes.extend(p.program.init.iter().map(|v| [*v; LANES]));
@@ -62,18 +64,22 @@ impl<'a> Evaluator<'a> {
                     self.lanes[*s as usize][l] = vals[k];
                 }
             }
-            mission_out.push(crate::exec::run_mission_lanes(&p.program, m, p.step, &mut self.lanes));
+            let (outs, viol) = crate::exec::run_mission_lanes(&p.program, m, p.step, &mut self.lanes);
+            mission_out.push(outs);
+            violations.push(viol);
         }
         (0..n)
             .map(|l| {
                 let outs: Vec<Vec<f64>> = mission_out.iter().map(|mo| mo.iter().map(|lane| lane[l]).collect()).collect();
-                self.post_row(points[l].0, values[l], &outs)
+                let failed: Vec<Option<usize>> = violations.iter().map(|v| v[l].map(|x| x.require)).collect();
+                self.post_row(points[l].0, values[l], &outs, &failed)
             })
             .collect()
     }
 
-    /// Records, cost and constraints of one point from its mission outputs (SI).
-    fn post_row(&mut self, index: u64, values: &[f64], mission_outputs: &[Vec<f64>]) -> PointRow {
+    /// Records, cost and constraints of one point from its mission outputs (SI) and the
+    /// pipeline requirement each mission failed first, if any.
+    fn post_row(&mut self, index: u64, values: &[f64], mission_outputs: &[Vec<f64>], failed: &[Option<usize>]) -> PointRow {
         let p = self.plan;
         self.post.clear();
         self.post.extend_from_slice(&p.post_init);
@@ -97,7 +103,10 @@ impl<'a> Evaluator<'a> {
             row.push(show(self.post[c.slot as usize], c.scale, c.offset));
         }
         let cost = show(self.post[p.cost.slot as usize], p.cost.scale, p.cost.offset);
-        let violated = p.constraints.iter().enumerate().filter(|(_, (_, s))| self.post[*s as usize] == 0.0).map(|(i, _)| i).collect();
+        let mut violated: Vec<usize> =
+            p.constraints.iter().enumerate().filter(|(_, (_, s))| self.post[*s as usize] == 0.0).map(|(i, _)| i).collect();
+        let nreq = p.program.requires.len();
+        violated.extend(failed.iter().enumerate().filter_map(|(mi, f)| f.map(|r| p.constraints.len() + mi * nreq + r)));
         PointRow { index, values: row, cost, violated }
     }
 
@@ -111,15 +120,18 @@ impl<'a> Evaluator<'a> {
     pub fn eval_values(&mut self, index: u64, values: &[f64]) -> PointRow {
         let p = self.plan;
         let mut outs = Vec::with_capacity(p.missions.len());
+        let mut failed = Vec::with_capacity(p.missions.len());
         for m in &p.missions {
             self.slots.clear();
             self.slots.extend_from_slice(&p.program.init);
             for ((_, s), v) in p.program.design_inputs.iter().zip(values) {
                 self.slots[*s as usize] = *v;
             }
-            outs.push(crate::exec::run_design(&p.program, m, p.step, &mut self.slots).mission);
+            let r = crate::exec::run_design(&p.program, m, p.step, &mut self.slots);
+            outs.push(r.mission);
+            failed.push(r.violation.map(|v| v.require));
         }
-        self.post_row(index, values, &outs)
+        self.post_row(index, values, &outs, &failed)
     }
 }
 

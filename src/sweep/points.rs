@@ -48,7 +48,7 @@ pub fn write_row<W: Write>(w: &mut csv::Writer<W>, p: &SweepPlan, lead: &[String
     }
     w.write_field(crate::numfmt::shortest(r.cost))?;
     w.write_field(if r.violated.is_empty() { "1" } else { "0" })?;
-    let names: Vec<&str> = r.violated.iter().map(|i| p.constraints[*i].0.as_str()).collect();
+    let names: Vec<String> = r.violated.iter().map(|i| p.constraint_name(*i)).collect();
     w.write_field(names.join(";"))?;
     w.write_record(None::<&[u8]>)
 }
