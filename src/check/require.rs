@@ -162,7 +162,7 @@ fn program_check(cx: &mut Context, reqs: &[&ast::Require], p: &Program) -> Optio
     for r in reqs {
         if let Some(pr) = p.requires.iter().find(|x| x.name == r.name.name) {
             b.error(
-                Diagnostic::error("E0703", format!("requirement `{}` of the study has the name of one of pipeline `{}`", r.name.name, p.pipeline))
+                Diagnostic::error("E0703", format!("requirement `{}` of the study has the name of a requirement of pipeline `{}`", r.name.name, p.pipeline))
                     .at(r.name.span)
                     .note(pr.span, "the pipeline's requirement")
                     .hint("the `violated` column names the failed requirement: rename one of them"),
@@ -280,14 +280,21 @@ fn warn_percent<'p>(b: &mut Builder, e: &Expr, output: &dyn Fn(&[ast::Ident]) ->
                 let ExprKind::Path(parts) = &a.kind else { continue };
                 let Some(o) = output(parts) else { continue };
                 if o.dim.is_none() && o.scale != 1.0 && plain_number(n) {
+                    let x = plain_value(n);
+                    let shown = ((x - o.offset) / o.scale * 1e9).round() / 1e9;
                     b.error(
                         Diagnostic::warning(
                             "E0704",
-                            format!("`{}` is shown in {}, but it is compared in SI (1 = 100 %)", ast::path_name(parts), o.unit),
+                            format!(
+                                "`{}` is shown in {}, but a number without a unit is read in SI: {x} is {shown} {}",
+                                ast::path_name(parts),
+                                o.unit,
+                                o.unit
+                            ),
                         )
                         .at(n.span)
                         .label("a number without a unit")
-                        .hint(format!("write the unit: `{} {}`", plain_text(n), o.unit)),
+                        .hint(format!("write the unit: `{} {}`", plain_value(n), o.unit)),
                     );
                 }
             }
@@ -315,12 +322,12 @@ fn plain_number(e: &Expr) -> bool {
     }
 }
 
-/// The value of a plain number, as the hint shows it.
-fn plain_text(e: &Expr) -> String {
+/// The value of a plain number.
+fn plain_value(e: &Expr) -> f64 {
     match &e.kind {
-        ExprKind::Number { value, .. } => crate::numfmt::shortest(*value),
-        ExprKind::Unary(ast::UnOp::Neg, x) => format!("-{}", plain_text(x)),
-        _ => String::new(),
+        ExprKind::Number { value, .. } => *value,
+        ExprKind::Unary(ast::UnOp::Neg, x) => -plain_value(x),
+        _ => f64::NAN,
     }
 }
 
