@@ -164,3 +164,23 @@ fn plot_optimize_draws_the_convergence() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("trace.csv"), "{}", text(&o));
 }
+
+#[test]
+fn a_pipeline_requirement_is_a_constraint_of_the_search() {
+    // Nothing in the sweep constrains the capacity: only the pipeline's `require charge`
+    // (the battery-like state stays >= 0 J over 30 s at 1 W) does, so the least feasible
+    // capacity is 30 J. Below it the design is infeasible, named `m.charge` in the trace.
+    let d = tempfile::tempdir().unwrap();
+    optimize("tests/fixtures/sweeps/require.rdaa", "cheapest", d.path(), &[]);
+    let best = rows(&d.path().join("optimum.csv"));
+    assert_eq!(best.len(), 1);
+    let c = num(&best[0], "capacity");
+    assert!((30.0..30.01).contains(&c), "capacity = {c}");
+    assert_eq!(best[0]["feasible"], "1");
+    let trace = rows(&d.path().join("trace.csv"));
+    let below: Vec<_> = trace.iter().filter(|r| num(r, "capacity") < 30.0).collect();
+    assert!(!below.is_empty(), "the search tried designs below 30 J");
+    for r in below {
+        assert_eq!((r["feasible"].as_str(), r["violated"].as_str()), ("0", "m.charge"), "capacity {}", r["capacity"]);
+    }
+}

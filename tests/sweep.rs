@@ -494,3 +494,98 @@ fn merge_refuses_a_shard_whose_header_is_not_its_sweeps() {
     assert!(text(&o).contains("header is not the columns"), "{}", text(&o));
     assert_eq!(std::fs::read_dir(out.path()).unwrap().count(), 0, "nothing written");
 }
+
+const REQUIRE: &str = "tests/fixtures/sweeps/require.rdaa";
+
+/// What `violated` must say for capacity `c` and power `p` (see the fixture): the sweep's
+/// `margin` where c - 30 p < 5 J, and the pipeline's `charge` in mission m where c < 30 p.
+fn expected_violations(c: f64, p: f64) -> String {
+    let mut v = Vec::new();
+    if c - 30.0 * p < 5.0 {
+        v.push("margin");
+    }
+    if c < 30.0 * p {
+        v.push("m.charge");
+    }
+    v.join(";")
+}
+
+#[test]
+fn requirements_prune_designs_the_same_for_any_thread_count() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for (d, n) in [(&a, "1"), (&b, "2")] {
+        let o = rdaa(&["sweep", REQUIRE, "--sweep", "cells", "-q", "--threads", n, "--out", d.path().to_str().unwrap()]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let points = read(a.path().join("points.csv"));
+    assert_eq!(points, read(b.path().join("points.csv")), "points.csv differs between --threads 1 and 2");
+    assert_eq!(read(a.path().join("ranking.csv")), read(b.path().join("ranking.csv")));
+    let rows = csv_rows(std::str::from_utf8(&points).unwrap());
+    assert_eq!(rows[0], ["point", "capacity", "power", "E_end", "cost", "feasible", "violated"]);
+    assert_eq!(rows.len(), 21, "4 x 5 points");
+    let mut feasible = Vec::new();
+    for r in &rows[1..] {
+        let (c, p): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
+        let want = expected_violations(c, p);
+        assert_eq!(r[6], want, "point {} (capacity {c} J, power {p} W)", r[0]);
+        assert_eq!(r[5], if want.is_empty() { "1" } else { "0" }, "point {}", r[0]);
+        if want.is_empty() {
+            feasible.push((c, r[0].clone()));
+        }
+    }
+    // Both kinds occur, and apart: the boundary point (150 J at 5 W ends at exactly 0 J)
+    // meets `charge` and fails `margin` only.
+    assert!(rows.iter().any(|r| r[6] == "margin") && rows.iter().any(|r| r[6] == "margin;m.charge"));
+    // The ranking holds the 5 cheapest feasible points, cheapest first, ties by index.
+    let ranking = csv_rows(std::str::from_utf8(&read(a.path().join("ranking.csv"))).unwrap());
+    feasible.sort_by(|x, y| x.0.partial_cmp(&y.0).unwrap().then(x.1.parse::<u64>().unwrap().cmp(&y.1.parse().unwrap())));
+    let ranked: Vec<&str> = ranking[1..].iter().map(|r| r[1].as_str()).collect();
+    let want: Vec<&str> = feasible.iter().take(5).map(|f| f.1.as_str()).collect();
+    assert_eq!(ranked, want);
+}
+
+#[test]
+fn lanes_find_the_scalar_violations() {
+    // Capacities from 10 J up: each lane fails `charge` at its own step (or, near 30 J,
+    // only after the last one), and the lanes must agree with the scalar path bit for bit.
+    let p = plan(REQUIRE, "cheapest");
+    let lanes = rdaa::vm::LANES;
+    let m = &p.missions[0];
+    for first in [0u64, 8, 16, 19, 20] {
+        let values: Vec<Vec<f64>> = (0..lanes as u64).map(|l| p.point(first + l)).collect();
+        let mut slots: Vec<rdaa::vm::Lane> = p.program.init.iter().map(|v| [*v; 8]).collect();
+        for (k, (_, s)) in p.program.design_inputs.iter().enumerate() {
+            for (l, v) in values.iter().enumerate() {
+                slots[*s as usize][l] = v[k];
+            }
+        }
+        let (outs, viol) = rdaa::exec::run_mission_lanes(&p.program, m, p.step, &mut slots);
+        for (l, v) in values.iter().enumerate() {
+            let mut scalar = p.program.init.clone();
+            for (k, (_, s)) in p.program.design_inputs.iter().enumerate() {
+                scalar[*s as usize] = v[k];
+            }
+            let r = rdaa::exec::run_design(&p.program, m, p.step, &mut scalar);
+            assert_eq!(viol[l], r.violation, "capacity {} J", v[0]);
+            assert_eq!(outs[0][l].to_bits(), r.mission[0].to_bits());
+            // The violation itself, from the capacity: energy at the start of step k is
+            // c - k J, so it first goes negative at k = floor(c) + 1 (t = k s); at 30 J and
+            // above it never does.
+            let c = v[0];
+            let want_time = (c.floor() + 1.0).min(30.0);
+            match r.violation {
+                Some(x) => {
+                    assert!(c < 30.0, "capacity {c} J is enough");
+                    assert_eq!(x.time, want_time, "capacity {c} J");
+                    assert_eq!(x.leg, if want_time < 10.0 { 0 } else { 1 }, "capacity {c} J");
+                }
+                None => assert!(c >= 30.0, "capacity {c} J runs out"),
+            }
+        }
+    }
+    // And through the evaluator: the rows of a batch are those of one point at a time.
+    let mut ev = rdaa::sweep::Evaluator::new(&p);
+    for r in ev.eval_batch(16, 8) {
+        assert_eq!(r.violated, ev.eval(r.index).violated, "point {}", r.index);
+    }
+}
