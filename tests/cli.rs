@@ -315,6 +315,13 @@ fn uav_challenge_study_tells_which_design_meets_the_mission() {
     let reserve = |geo: &str| -> f64 { m.iter().find(|r| r[1] == geo).unwrap()[ri].parse().unwrap() };
     assert!(reserve("heli_small") < 0.0, "the small battery runs out");
     assert!(reserve("heli_long") > 10.0, "the long rotor lands with a reserve");
+    // The requirements say the same: the small battery runs out on the way back (leg 4).
+    let col = |n: &str| m[0].iter().position(|c| c == n).unwrap();
+    let row = |geo: &str| m.iter().find(|r| r[1] == geo).unwrap();
+    let small = row("heli_small");
+    assert_eq!((small[col("feasible")].as_str(), small[col("violated")].as_str()), ("false", "charge"));
+    assert_eq!(small[col("violated_leg")], "4");
+    assert_eq!(row("heli_long")[col("feasible")], "true");
 }
 
 #[test]
@@ -565,4 +572,73 @@ fn readme_outputs_are_ignored_and_the_library_embeds_no_test_data() {
             }
         }
     }
+}
+
+const BATTERY: &str = "tests/fixtures/runs/battery_runs_out.rdaa";
+
+#[test]
+fn strict_exits_1_after_writing_the_tables_when_a_case_is_infeasible() {
+    let (loose, strict) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let o = rdaa(&["run", BATTERY, "--out", loose.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "infeasible cases alone do not fail a run: {}", text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("battery / small over m: infeasible: `charge` fails in leg 2 \"b\" at t = 16.0 s"), "{out}");
+    assert!(out.contains("battery / huge over m: feasible"), "{out}");
+    assert!(out.contains("battery / big over m: infeasible: `reserve` fails\n"), "{out}");
+
+    let o = rdaa(&["run", BATTERY, "-q", "--strict", "--out", strict.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err, "error: 5 of 6 cases are infeasible (--strict); the first fails `charge`\n");
+    assert!(o.stdout.is_empty(), "-q prints nothing");
+    for f in ["legs.csv", "missions.csv"] {
+        assert_eq!(std::fs::read(loose.path().join(f)).unwrap(), std::fs::read(strict.path().join(f)).unwrap(), "{f}");
+    }
+    let rows = csv_rows(&strict.path().join("missions.csv"));
+    let n = rows[0].len();
+    assert_eq!(rows[0][n - 4..], ["feasible", "violated", "violated_leg", "violated_time_s"]);
+    assert_eq!(rows[1][n - 4..], ["false", "charge", "2", "16.0"]);
+    assert_eq!(rows[3][n - 4..], ["false", "reserve", "", ""]);
+    assert_eq!(rows[4][n - 4..], ["true", "", "", ""]);
+}
+
+#[test]
+fn strict_exits_0_when_every_case_is_feasible() {
+    // A study without requirements: --strict changes nothing, and its tables keep the
+    // columns they always had.
+    let d = tempfile::tempdir().unwrap();
+    let o = rdaa(&["run", "studies/hover_energy.rdaa", "-q", "--strict", "--out", d.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let rows = csv_rows(&d.path().join("missions.csv"));
+    assert!(!rows[0].iter().any(|c| c == "feasible" || c == "violated"), "{:?}", rows[0]);
+    // A study with requirements that every case meets.
+    let d = tempfile::tempdir().unwrap();
+    let study = d.path().join("ok.rdaa");
+    std::fs::write(
+        &study,
+        "mission m { start (0 m, 0 m) hover \"a\" for 5 s }\ngeometry g { capacity = 10 J }\n\
+         pipeline p { state e: J = geometry.capacity  rate e = -1 W  require charge: e >= 0 J  output E = end(e) [J] }\n\
+         study s { integrator euler step 1 s  run p on g over m  require left: E >= 5 J }\n",
+    )
+    .unwrap();
+    let out = d.path().join("out");
+    let o = rdaa(&["run", study.to_str().unwrap(), "--strict", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("p / g over m: feasible"), "{}", text(&o));
+    let rows = csv_rows(&out.join("missions.csv"));
+    assert_eq!(rows[1][rows[0].len() - 4..], ["true", "", "", ""]);
+}
+
+#[test]
+fn json_feasible_is_a_boolean() {
+    let d = tempfile::tempdir().unwrap();
+    let o = rdaa(&["run", BATTERY, "-q", "--format", "json", "--out", d.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(d.path().join("missions.json")).unwrap()).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows[0]["feasible"], serde_json::Value::Bool(false));
+    assert_eq!(rows[0]["violated"], "charge");
+    assert_eq!(rows[0]["violated_leg"], 2);
+    assert_eq!(rows[0]["violated_time_s"], 16.0);
+    assert_eq!(rows[3]["feasible"], serde_json::Value::Bool(true));
 }
