@@ -465,10 +465,9 @@ impl LaneWatch {
     fn check(&mut self, slots: &[Lane]) {
         let list = self.lists.at(self.legs, self.first_step);
         for &(require, s) in list {
-            let v = &slots[s as usize];
-            for l in 0..LANES {
-                if self.first[l].is_none() && v[l] == 0.0 {
-                    self.first[l] = Some(Violation { require, leg: self.legs - 1, time: self.time });
+            for (first, v) in self.first.iter_mut().zip(&slots[s as usize]) {
+                if first.is_none() && *v == 0.0 {
+                    *first = Some(Violation { require, leg: self.legs - 1, time: self.time });
                     self.open -= 1;
                 }
             }

@@ -162,10 +162,13 @@ fn program_check(cx: &mut Context, reqs: &[&ast::Require], p: &Program) -> Optio
     for r in reqs {
         if let Some(pr) = p.requires.iter().find(|x| x.name == r.name.name) {
             b.error(
-                Diagnostic::error("E0703", format!("requirement `{}` of the study has the name of a requirement of pipeline `{}`", r.name.name, p.pipeline))
-                    .at(r.name.span)
-                    .note(pr.span, "the pipeline's requirement")
-                    .hint("the `violated` column names the failed requirement: rename one of them"),
+                Diagnostic::error(
+                    "E0703",
+                    format!("requirement `{}` of the study has the name of a requirement of pipeline `{}`", r.name.name, p.pipeline),
+                )
+                .at(r.name.span)
+                .note(pr.span, "the pipeline's requirement")
+                .hint("the `violated` column names the failed requirement: rename one of them"),
             );
             continue;
         }
@@ -275,7 +278,7 @@ fn mission_output<'p>(program: &'p Program, scope: &Scope, parts: &[ast::Ident])
 /// `reserve_pct >= 30` is never true; the user meant `30 %`.
 fn warn_percent<'p>(b: &mut Builder, e: &Expr, output: &dyn Fn(&[ast::Ident]) -> Option<&'p OutputSpec>) {
     match &e.kind {
-        ExprKind::Binary(op, x, y) if matches!(op, BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge | BinOp::Eq | BinOp::Ne) => {
+        ExprKind::Binary(BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge | BinOp::Eq | BinOp::Ne, x, y) => {
             for (a, n) in [(x, y), (y, x)] {
                 let ExprKind::Path(parts) = &a.kind else { continue };
                 let Some(o) = output(parts) else { continue };
