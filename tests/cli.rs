@@ -642,3 +642,15 @@ fn json_feasible_is_a_boolean() {
     assert_eq!(rows[0]["violated_time_s"], 16.0);
     assert_eq!(rows[3]["feasible"], serde_json::Value::Bool(true));
 }
+
+#[test]
+fn violations_do_not_depend_on_the_thread_count() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for (d, n) in [(&a, "1"), (&b, "3")] {
+        let o = rdaa(&["run", BATTERY, "-q", "--threads", n, "--out", d.path().to_str().unwrap()]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let (x, y) = (std::fs::read(a.path().join("missions.csv")).unwrap(), std::fs::read(b.path().join("missions.csv")).unwrap());
+    assert!(String::from_utf8_lossy(&x).contains("violated_time_s"));
+    assert_eq!(x, y, "missions.csv differs between --threads 1 and 3");
+}
