@@ -51,6 +51,7 @@ pub fn pipeline(b: &mut Builder, scope: &Scope, pipe: &ast::Pipeline) -> Vec<Req
             continue;
         }
         let var = if v.var == Var::Const { Var::Design } else { v.var };
+        b.name_slot(v, &format!("require.{}", r.name.name));
         out.push(Requirement { name: r.name.name.clone(), span: r.name.span, slot: b.slot(v), var });
     }
     out
