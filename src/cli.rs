@@ -461,7 +461,8 @@ fn cmd_run(g: &Global, file: &Path, out: Option<&Path>, format: Format, quiet: b
     let _lock = out.map(|dir| crate::output::lock_folder(dir, &command_line())).transpose()?;
     let results = crate::exec::run_study(&st);
     // Outputs that are not finite make the run fail, after the tables are written.
-    let not_finite = crate::finite::check(&st, &results);
+    let mut not_finite = crate::finite::check(&st, &results);
+    not_finite.extend(crate::unended::check(&st, &results, &world.sources));
     // The files first: a closed standard output (`rdaa run ... --out DIR | head`) then
     // stops only the printing.
     let mut written = Vec::new();

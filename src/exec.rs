@@ -74,6 +74,63 @@ pub struct CaseResult {
     pub legs: Vec<Vec<f64>>,
     pub mission: Vec<f64>,
     pub steps: u64,
+    /// Each leg's duration as flown: the planned one, or where its `until` condition held.
+    pub durations: Vec<f64>,
+    /// The leg (from 0) whose `until` condition never held within its cap (E0727); its row,
+    /// the rows after it and the mission's outputs are then NaN.
+    pub unended: Option<usize>,
+}
+
+/// How a leg is stepped: at most `n` steps, the last one `last_dt` long, and for a leg with
+/// `until`, the slot of its condition and whether not meeting it is an error.
+#[derive(Clone, Copy, Debug)]
+pub struct LegPlan {
+    pub n: u64,
+    pub last_dt: f64,
+    pub event: Option<EventPlan>,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct EventPlan {
+    /// None when the program was compiled without this mission's conditions
+    /// (`pipeline::compile`): the leg then never ends on its event, and says so (E0727).
+    pub slot: Option<u32>,
+    pub open: bool,
+}
+
+/// The plan of leg `li` of `m`, when the mission has taken `used` steps so far: an uncapped
+/// `hover until` may take the rest of the mission's step budget.
+pub fn leg_plan(p: &Program, m: &MissionData, li: usize, dt: f64, used: u64) -> LegPlan {
+    let leg = &m.legs[li];
+    let event = leg.event.as_ref().map(|e| EventPlan { slot: crate::check::event::slot_of(&p.events, &m.name, li), open: e.open });
+    if leg.duration.is_finite() {
+        let (n, last_dt) = steps_of(leg.duration, dt);
+        LegPlan { n, last_dt, event }
+    } else {
+        let budget = crate::check::mission::MAX_MISSION_STEPS as u64;
+        LegPlan { n: budget.saturating_sub(used).max(1), last_dt: dt, event }
+    }
+}
+
+impl LegPlan {
+    /// Whether the leg ends before step `k` (from 0): its condition holds on the values
+    /// the step code computed from the state after `k` steps. A leg takes at least one step.
+    #[inline(always)]
+    pub fn ends_before(&self, k: u64, slots: &[f64]) -> bool {
+        match self.event {
+            Some(EventPlan { slot: Some(s), .. }) => k > 0 && slots[s as usize] != 0.0,
+            _ => false,
+        }
+    }
+
+    /// The leg's duration when it took `taken` of its steps (all but the last are whole).
+    pub fn flown(&self, taken: u64, planned: f64, dt: f64) -> f64 {
+        if taken == self.n && planned.is_finite() {
+            planned
+        } else {
+            taken as f64 * dt
+        }
+    }
 }
 
 /// Number of steps of a leg and the length of its last step. A leg always takes at least
@@ -119,12 +176,15 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
     // A set, not a scan: it is asked once per state and output (20,000 states made it 4e8).
     let state_slots: std::collections::HashSet<u32> = p.states.iter().map(|s| s.slot).collect();
     let is_state = |slot: u32| state_slots.contains(&slot);
+    // A leg that ends on its event runs the step code once more than it takes: the slots
+    // then hold that untaken step, so every output is read step by step instead.
+    let events = m.legs.iter().any(|l| l.event.is_some());
     let tracks: Vec<Track> = p
         .outputs
         .iter()
         .map(|o| match (o.state, o.reduction) {
             (Some(si), _) => Track::State(si),
-            (None, Reduction::Last | Reduction::First) if !is_state(o.slot) => Track::Deferred,
+            (None, Reduction::Last | Reduction::First) if !is_state(o.slot) && !events => Track::Deferred,
             _ => Track::EveryStep,
         })
         .collect();
@@ -149,17 +209,24 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
     let nout = p.outputs.len();
     let mut mission_acc = vec![Acc::EMPTY; nout];
     let mut legs = Vec::with_capacity(m.legs.len());
+    let mut durations = Vec::with_capacity(m.legs.len());
     let mut total_steps = 0;
-    for leg in &m.legs {
+    for (li, leg) in m.legs.iter().enumerate() {
         for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
             slots[*slot as usize] = v;
         }
         p.leg_code.run(slots, atm);
         let mut acc = vec![Acc::EMPTY; nout];
-        let (n, last_dt) = steps_of(leg.duration, dt);
+        let plan = leg_plan(p, m, li, dt, total_steps);
+        let (n, last_dt) = (plan.n, plan.last_dt);
+        let mut taken = n;
         for k in 0..n {
             let h = if k + 1 == n { last_dt } else { dt };
             p.step_code.run(slots, atm);
+            if plan.ends_before(k, slots) {
+                taken = k;
+                break;
+            }
             if k == 0 {
                 for &(i, s) in &firsts {
                     acc[i].first = slots[s as usize];
@@ -186,7 +253,12 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
                 }
             }
         }
+        if taken == n && !event_met_at_end(p, &plan, slots) {
+            return unended(p, m, li, legs, durations, total_steps + n);
+        }
+        let n = taken;
         total_steps += n;
+        durations.push(plan.flown(n, leg.duration, dt));
         let row: Vec<f64> = p
             .outputs
             .iter()
@@ -224,7 +296,30 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
             _ => mission_acc[i].value(o.reduction),
         })
         .collect();
-    CaseResult { legs, mission, steps: total_steps }
+    CaseResult { legs, mission, steps: total_steps, durations, unended: None }
+}
+
+/// After a leg with `until` took all its steps: whether it may end there. A leg with a
+/// planned end (`in`, `at`, `for`) always may; an open one only if its condition holds on
+/// the last state (the step code runs once more to tell, and its values are not used).
+fn event_met_at_end(p: &Program, plan: &LegPlan, slots: &mut [f64]) -> bool {
+    match plan.event {
+        None => true,
+        Some(EventPlan { open: false, slot: Some(_) }) => true,
+        Some(EventPlan { slot: None, .. }) => false,
+        Some(EventPlan { open: true, slot: Some(s) }) => {
+            p.step_code.run(slots, p.atmospheres.as_slice());
+            slots[s as usize] != 0.0
+        }
+    }
+}
+
+/// The result of a case stopped at leg `li`, whose condition never held: NaN from that leg on.
+fn unended(p: &Program, m: &MissionData, li: usize, mut legs: Vec<Vec<f64>>, mut durations: Vec<f64>, steps: u64) -> CaseResult {
+    let nan = vec![f64::NAN; p.outputs.len()];
+    legs.resize(m.legs.len(), nan.clone());
+    durations.resize(m.legs.len(), f64::NAN);
+    CaseResult { legs, mission: nan, steps, durations, unended: Some(li) }
 }
 
 /// Mission-level outputs of one program over one mission for `LANES` design points at once
@@ -239,76 +334,181 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
     // A set, not a scan: it is asked once per state and output (20,000 states made it 4e8).
     let state_slots: std::collections::HashSet<u32> = p.states.iter().map(|s| s.slot).collect();
     let is_state = |slot: u32| state_slots.contains(&slot);
+    // As in `run_design`: with event legs, `first` and `last` are read step by step.
+    let events = m.legs.iter().any(|l| l.event.is_some());
+    let deferred = |o: &crate::check::OutputSpec| !events && !is_state(o.slot);
+    let mut run = LaneRun::new(p, |o| o.state.is_none() && (!matches!(o.reduction, Reduction::Last | Reduction::First) || !deferred(o)));
     let nout = p.outputs.len();
-    let rates: Vec<(usize, usize, bool)> =
-        p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
-    let mut incr = vec![[0.0; LANES]; rates.len()];
-    let mut acc = vec![[Acc::EMPTY; LANES]; nout];
-    let every: Vec<(usize, u32, Reduction)> = p
-        .outputs
-        .iter()
-        .enumerate()
-        .filter(|(_, o)| o.state.is_none() && (!matches!(o.reduction, Reduction::Last | Reduction::First) || is_state(o.slot)))
-        .map(|(i, o)| (i, o.slot, o.reduction))
-        .collect();
-    let mut first: Vec<Lane> = vec![[f64::NAN; LANES]; nout];
     let mut last: Vec<Lane> = vec![[f64::NAN; LANES]; nout];
-    let mut started = false;
-    for leg in &m.legs {
+    let mut used = [0u64; LANES];
+    let mut dead = [false; LANES];
+    for (li, leg) in m.legs.iter().enumerate() {
         for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
             slots[*slot as usize] = [v; LANES];
         }
         p.lane_code[1].run_lanes(slots, atm);
+        if leg.event.is_some() {
+            run.event_leg(slots, (m, li, dt), &mut used, &mut dead);
+            continue;
+        }
         let (n, last_dt) = steps_of(leg.duration, dt);
         for k in 0..n {
             let h = if k + 1 == n { last_dt } else { dt };
             p.lane_code[2].run_lanes(slots, atm);
-            if !started {
-                for (i, o) in p.outputs.iter().enumerate() {
-                    first[i] = slots[o.slot as usize];
-                }
-                started = true;
-            }
-            for &(i, s, red) in &every {
-                let v = slots[s as usize];
-                for l in 0..LANES {
-                    acc[i][l].push(v[l], h, red);
-                }
-            }
-            for (k, &(_, r, neg)) in rates.iter().enumerate() {
-                let v = slots[r];
-                for l in 0..LANES {
-                    incr[k][l] = if neg { -(v[l] * h) } else { v[l] * h };
-                }
-            }
-            for (k, &(s, _, _)) in rates.iter().enumerate() {
-                for l in 0..LANES {
-                    slots[s][l] += incr[k][l];
-                }
-            }
+            run.take_step(slots, h, None);
         }
+        used.iter_mut().for_each(|u| *u += n);
         if n > 0 {
             for (i, o) in p.outputs.iter().enumerate() {
                 last[i] = slots[o.slot as usize];
             }
         }
     }
-    p.outputs
+    let mut out: Vec<Lane> = p
+        .outputs
         .iter()
         .enumerate()
         .map(|(i, o)| match (o.state, o.reduction) {
             (Some(si), _) => slots[p.states[si].slot as usize],
-            (None, Reduction::First) if !is_state(o.slot) => first[i],
-            (None, Reduction::Last) if !is_state(o.slot) => last[i],
+            (None, Reduction::First) if deferred(o) => run.first[i],
+            (None, Reduction::Last) if deferred(o) => last[i],
             _ => {
                 let mut r = [0.0; LANES];
                 for l in 0..LANES {
-                    r[l] = acc[i][l].value(o.reduction);
+                    r[l] = run.acc[i][l].value(o.reduction);
                 }
                 r
             }
         })
-        .collect()
+        .collect();
+    // A lane whose event never held has no results, as in `run_design`.
+    for lane in &mut out {
+        for l in (0..LANES).filter(|&l| dead[l]) {
+            lane[l] = f64::NAN;
+        }
+    }
+    out
+}
+
+/// The accumulators and Euler updates of [`run_mission_lanes`].
+struct LaneRun<'p> {
+    p: &'p Program,
+    every: Vec<(usize, u32, Reduction)>,
+    rates: Vec<(usize, usize, bool)>,
+    incr: Vec<Lane>,
+    acc: Vec<[Acc; LANES]>,
+    first: Vec<Lane>,
+    started: bool,
+}
+
+impl<'p> LaneRun<'p> {
+    /// `every_step` tells the outputs reduced at every step.
+    fn new(p: &'p Program, every_step: impl Fn(&crate::check::OutputSpec) -> bool) -> Self {
+        let rates: Vec<(usize, usize, bool)> =
+            p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
+        let nout = p.outputs.len();
+        LaneRun {
+            p,
+            every: p.outputs.iter().enumerate().filter(|(_, o)| every_step(o)).map(|(i, o)| (i, o.slot, o.reduction)).collect(),
+            incr: vec![[0.0; LANES]; rates.len()],
+            rates,
+            acc: vec![[Acc::EMPTY; LANES]; nout],
+            first: vec![[f64::NAN; LANES]; nout],
+            started: false,
+        }
+    }
+
+    /// Feeds one step's values to the reductions and advances the states, in the lanes that
+    /// are `active` (all when None): a lane whose leg has ended keeps its state.
+    #[inline(always)]
+    fn take_step(&mut self, slots: &mut [Lane], h: f64, active: Option<&[bool; LANES]>) {
+        if !self.started {
+            for (i, o) in self.p.outputs.iter().enumerate() {
+                self.first[i] = slots[o.slot as usize];
+            }
+            self.started = true;
+        }
+        for &(i, s, red) in &self.every {
+            let v = slots[s as usize];
+            for l in 0..LANES {
+                if active.is_none_or(|a| a[l]) {
+                    self.acc[i][l].push(v[l], h, red);
+                }
+            }
+        }
+        for (k, &(_, r, neg)) in self.rates.iter().enumerate() {
+            let v = slots[r];
+            for l in 0..LANES {
+                self.incr[k][l] = if neg { -(v[l] * h) } else { v[l] * h };
+            }
+        }
+        match active {
+            None => {
+                for (k, &(s, _, _)) in self.rates.iter().enumerate() {
+                    for l in 0..LANES {
+                        slots[s][l] += self.incr[k][l];
+                    }
+                }
+            }
+            Some(a) => {
+                for (k, &(s, _, _)) in self.rates.iter().enumerate() {
+                    for l in (0..LANES).filter(|&l| a[l]) {
+                        slots[s][l] += self.incr[k][l];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Leg `li` of `m`, which ends on an event: each lane stops where its own condition
+    /// holds (or at its cap), exactly as `run_design` stops for that design; the step code
+    /// keeps running while any lane flies. A lane whose open leg never ends is `dead`.
+    fn event_leg(&mut self, slots: &mut [Lane], (m, li, dt): (&MissionData, usize, f64), used: &mut [u64; LANES], dead: &mut [bool; LANES]) {
+        let p = self.p;
+        let atm = p.atmospheres.as_slice();
+        let plans: [LegPlan; LANES] = std::array::from_fn(|l| leg_plan(p, m, li, dt, used[l]));
+        let mut active: [bool; LANES] = std::array::from_fn(|l| !dead[l]);
+        let mut taken: [u64; LANES] = std::array::from_fn(|l| plans[l].n);
+        let mut capped = [false; LANES];
+        let n_max = (0..LANES).filter(|&l| active[l]).map(|l| plans[l].n).max().unwrap_or(0);
+        let slot = plans[0].event.and_then(|e| e.slot);
+        for k in 0..n_max {
+            p.lane_code[2].run_lanes(slots, atm);
+            for l in 0..LANES {
+                if !active[l] {
+                    continue;
+                }
+                if k == plans[l].n {
+                    capped[l] = true;
+                    active[l] = false;
+                } else if k > 0 && slot.is_some_and(|s| slots[s as usize][l] != 0.0) {
+                    taken[l] = k;
+                    active[l] = false;
+                }
+            }
+            if !active.iter().any(|a| *a) {
+                break;
+            }
+            // Lanes share the leg's planned steps; an open leg's steps are all whole.
+            let h = if k + 1 == plans[0].n { plans[0].last_dt } else { dt };
+            self.take_step(slots, h, Some(&active));
+        }
+        for l in 0..LANES {
+            capped[l] |= active[l];
+        }
+        let open = plans[0].event.is_some_and(|e| e.open);
+        if (open || slot.is_none()) && capped.iter().any(|c| *c) {
+            p.lane_code[2].run_lanes(slots, atm);
+            for l in 0..LANES {
+                if capped[l] {
+                    dead[l] = !slot.is_some_and(|s| slots[s as usize][l] != 0.0);
+                }
+            }
+        }
+        for l in 0..LANES {
+            used[l] += taken[l];
+        }
+    }
 }
 
 /// Runs every case of the study, in parallel, results in case order.

@@ -7,7 +7,7 @@ use std::collections::HashSet;
 
 use crate::check::{Program, Study};
 use crate::diag::{Diagnostic, Span};
-use crate::exec::{steps_of, CaseResult};
+use crate::exec::{leg_plan, CaseResult};
 use crate::numfmt::shortest;
 use crate::syntax::ast::Reduction;
 use crate::vm;
@@ -20,7 +20,8 @@ const MAX_REPORTS: usize = 5;
 pub fn check(study: &Study, results: &[CaseResult]) -> Vec<Diagnostic> {
     let mut reported: HashSet<(usize, usize)> = HashSet::new();
     let mut out = Vec::new();
-    for (case, r) in study.cases.iter().zip(results) {
+    // A case stopped by a leg that never ended is reported as such (E0727), not here.
+    for (case, r) in study.cases.iter().zip(results).filter(|(_, r)| r.unended.is_none()) {
         let p = &study.programs[case.program];
         let rows = r.legs.iter().map(|row| row.as_slice()).chain([r.mission.as_slice()]);
         let Some(o) = rows.flat_map(|row| row.iter().enumerate()).find(|(_, v)| !v.is_finite()).map(|(i, _)| i) else {
@@ -161,7 +162,8 @@ fn trace(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize) -> 
         return (x, "for this design".into());
     }
     let mut incr = vec![0.0; p.states.len()];
-    for leg in &m.legs {
+    let mut used = 0;
+    for (li, leg) in m.legs.iter().enumerate() {
         let when = |step: Option<u64>| match step {
             None => format!("in leg {} ({})", leg.index, leg.kind.name()),
             Some(k) => format!("in leg {} ({}), step {}", leg.index, leg.kind.name(), k + 1),
@@ -173,10 +175,17 @@ fn trace(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize) -> 
         if let Some(x) = found(&origin, &slots) {
             return (x, when(None));
         }
-        let (n, last_dt) = steps_of(leg.duration, dt);
+        // The same steps as the run: an event leg ends where its condition holds.
+        let plan = leg_plan(p, m, li, dt, used);
+        let (n, last_dt) = (plan.n, plan.last_dt);
+        used += n;
         for k in 0..n {
             let h = if k + 1 == n { last_dt } else { dt };
             run(2, &mut slots, &mut origin);
+            if plan.ends_before(k, &slots) {
+                used -= n - k;
+                break;
+            }
             if let Some(x) = found(&origin, &slots) {
                 return (x, when(Some(k)));
             }

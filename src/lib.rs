@@ -23,5 +23,6 @@ pub mod sweep;
 pub mod syntax;
 pub mod thesis;
 pub mod unit_expr;
+pub mod unended;
 pub mod units;
 pub mod vm;

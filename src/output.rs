@@ -70,7 +70,7 @@ pub fn legs_table(study: &Study, results: &[CaseResult]) -> Table {
     for (case, r) in study.cases.iter().zip(results) {
         let p = &study.programs[case.program];
         let m = &study.missions[case.mission];
-        for (leg, vals) in m.legs.iter().zip(&r.legs) {
+        for ((leg, vals), flown) in m.legs.iter().zip(&r.legs).zip(&r.durations) {
             let mut row = vec![
                 Cell::Text(case.case.clone()),
                 Cell::Text(case.geometry.clone()),
@@ -78,7 +78,7 @@ pub fn legs_table(study: &Study, results: &[CaseResult]) -> Table {
                 Cell::Int(leg.index as i64),
                 Cell::Text(leg.kind.name().into()),
                 Cell::Text(leg.label.clone()),
-                Cell::Num(leg.duration),
+                Cell::Num(*flown),
                 Cell::Num(leg.length),
                 Cell::Num(leg.speed),
                 Cell::Num(leg.vrate),
@@ -106,7 +106,7 @@ pub fn missions_table(study: &Study, results: &[CaseResult]) -> Table {
             Cell::Text(case.geometry.clone()),
             Cell::Text(m.name.clone()),
             Cell::Int(m.legs.len() as i64),
-            Cell::Num(m.legs.iter().map(|l| l.duration).sum()),
+            Cell::Num(r.durations.iter().sum()),
             Cell::Int(r.steps as i64),
         ];
         row.extend(fill(p, &r.mission, &extra));

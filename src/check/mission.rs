@@ -23,6 +23,24 @@ pub const LEG_FIELDS: &[(&str, [i32; 3], &str)] = &[
 ];
 /// Boolean leg flags, after [`LEG_FIELDS`] in the slot order.
 pub const LEG_FLAGS: &[&str] = &["is_climb", "is_descend", "is_cruise", "is_hover"];
+/// The wind quantities, after [`LEG_FLAGS`] in the slot order. A pipeline gets their slots
+/// only when it names one (`pipeline::compile`), so the slots of every pipeline written
+/// before them, and the thesis's compiled code, stay as they were.
+pub const WIND_FIELDS: &[(&str, [i32; 3], &str)] = &[
+    ("airspeed", [1, 0, -1], "horizontal airspeed: |ground velocity - wind velocity| (the wind speed in a hover)"),
+    ("ground_speed", [1, 0, -1], "horizontal speed over the ground, speed x cos(fpa)"),
+    ("wind_speed", [1, 0, -1], "wind speed"),
+    ("headwind", [1, 0, -1], "wind component against the track (the wind speed when not moving horizontally)"),
+];
+
+/// How a leg with `until` ends: the condition, compiled per pipeline (`check::event`).
+#[derive(Clone, Debug)]
+pub struct LegEvent {
+    pub condition: Expr,
+    /// No planned end (`hover until`): not meeting the condition within the cap is an error
+    /// (E0727), where a leg with `in`, `at` or `for` simply ends as planned.
+    pub open: bool,
+}
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct LegData {
@@ -43,6 +61,15 @@ pub struct LegData {
     pub x_end: f64,
     pub z_start: f64,
     pub z_end: f64,
+    pub wind_speed: f64,
+    /// Radians clockwise from north (+y): where the wind comes from.
+    pub wind_from: f64,
+    pub airspeed: f64,
+    pub ground_speed: f64,
+    pub headwind: f64,
+    /// `until`: the leg may end before `duration` (which is then its cap).
+    #[serde(skip)]
+    pub event: Option<LegEvent>,
 }
 
 impl LegData {
@@ -66,6 +93,10 @@ impl LegData {
             f(self.kind == LegKind::Descend),
             f(self.kind == LegKind::Cruise),
             f(self.kind == LegKind::Hover),
+            self.airspeed,
+            self.ground_speed,
+            self.wind_speed,
+            self.headwind,
         ]
     }
 }
@@ -77,7 +108,8 @@ pub const MAX_MISSION_STEPS: f64 = 1e9;
 /// E0477 when `m` at step `dt` would take more than [`MAX_MISSION_STEPS`] steps (or an
 /// uncountable number), reported at `at` (where the study or sweep names the mission).
 pub fn check_step_count(m: &MissionData, dt: f64, at: Span, diags: &mut Vec<Diagnostic>) {
-    let steps: f64 = m.legs.iter().map(|l| (l.duration / dt).ceil().max(1.0)).sum();
+    // An uncapped `hover until` counts one step here: at run time it may take what is left.
+    let steps: f64 = m.legs.iter().map(|l| if l.duration.is_finite() { (l.duration / dt).ceil().max(1.0) } else { 1.0 }).sum();
     if !(steps <= MAX_MISSION_STEPS) {
         diags.push(
             Diagnostic::error("E0477", format!("mission `{}` would take {steps:.3e} steps of {dt} s", m.name))
@@ -125,14 +157,9 @@ pub fn const_expr(b: &mut Builder, e: &Expr, want: Dim, what: &str) -> Option<f6
 /// `departures`. None when an error was reported.
 pub fn derive(m: &ast::Mission, diags: &mut Vec<Diagnostic>, departures: &mut Vec<Departure>) -> Option<MissionData> {
     let mut b = Builder::default();
-    let length = Dim::base(0);
-    let time = Dim::base(2);
-    let point = |b: &mut Builder, p: &ast::Point| -> Option<[f64; 3]> {
-        let c: Vec<Option<f64>> = p.coords.iter().map(|e| const_expr(b, e, length, "a waypoint coordinate")).collect();
-        let c: Vec<f64> = c.into_iter().collect::<Option<Vec<_>>>()?;
-        Some(if c.len() == 2 { [c[0], 0.0, c[1]] } else { [c[0], c[1], c[2]] })
-    };
-    let mut at = point(&mut b, &m.start);
+    let mut at = waypoint(&mut b, &m.start);
+    // A wind that failed to check is reported; the legs go on calm so their errors show too.
+    let mission_wind = m.wind.as_ref().map_or(Some(CALM), |w| wind(&mut b, w)).unwrap_or(CALM);
     let mut legs = Vec::new();
     if m.legs.is_empty() {
         b.error(
@@ -142,44 +169,19 @@ pub fn derive(m: &ast::Mission, diags: &mut Vec<Diagnostic>, departures: &mut Ve
         );
     }
     for (i, leg) in m.legs.iter().enumerate() {
-        let dur = const_expr(&mut b, &leg.duration, time, "a leg duration");
-        if let Some(d) = dur {
-            if d <= 0.0 {
-                b.error(Diagnostic::error("E0404", "a leg must last longer than zero").at(leg.duration.span).label(format!("{d} s")));
-            }
-        }
-        let to = match &leg.to {
-            Some(p) => point(&mut b, p),
-            None => at,
-        };
-        let len_override = leg.length.as_ref().map(|e| (const_expr(&mut b, e, length, "a leg length"), e.span));
-        let (Some(from), Some(to), Some(dur)) = (at, to, dur) else {
+        let timing = leg_timing(&mut b, leg);
+        let to = leg_end(&mut b, leg, at);
+        let len_override = leg.length.as_ref().map(|e| (const_expr(&mut b, e, Dim::base(0), "a leg length"), e.span));
+        let leg_wind = leg.wind.as_ref().map_or(Some(mission_wind), |w| wind(&mut b, w)).unwrap_or(CALM);
+        event_placement(&mut b, leg, i + 1 == m.legs.len());
+        let (Some(from), Some(to), Some(timing)) = (at, to, timing) else {
             at = None;
             continue;
         };
         let (dx, dy, dz) = (to[0] - from[0], to[1] - from[1], to[2] - from[2]);
         let horizontal = (dx * dx + dy * dy).sqrt();
         let dist = (dx * dx + dy * dy + dz * dz).sqrt();
-        let kind_ok = match leg.kind {
-            LegKind::Climb => dz > 0.0,
-            LegKind::Descend => dz < 0.0,
-            LegKind::Cruise => dz == 0.0 && horizontal > 0.0,
-            LegKind::Hover => true,
-        };
-        if !kind_ok {
-            let why = match leg.kind {
-                LegKind::Climb => format!("a climb must gain altitude, this leg changes z by {dz} m"),
-                LegKind::Descend => format!("a descent must lose altitude, this leg changes z by {dz} m"),
-                _ if dz != 0.0 => format!("a cruise is level flight, this leg changes z by {dz} m"),
-                _ => "a cruise must move horizontally; use `hover ... for <time>` to stay in place".into(),
-            };
-            b.error(
-                Diagnostic::error("E0405", format!("leg {} is not a {}", i + 1, leg.kind.name()))
-                    .at(leg.span)
-                    .label(why)
-                    .hint("the leg kind must match its waypoints: climb (dz > 0), descend (dz < 0), cruise (level), hover (no motion)"),
-            );
-        }
+        check_kind(&mut b, leg, i, dz, horizontal);
         let (len, overridden) = match len_override {
             Some((Some(l), span)) => {
                 if l < 0.0 {
@@ -190,6 +192,18 @@ pub fn derive(m: &ast::Mission, diags: &mut Vec<Diagnostic>, departures: &mut Ve
             Some((None, _)) => (dist, true),
             None => (dist, false),
         };
+        let Some(dur) = duration_of(&mut b, leg, timing, len) else {
+            at = None;
+            continue;
+        };
+        let speed = if dur.is_finite() { len / dur } else { 0.0 };
+        let ground_speed = match (leg.kind, overridden) {
+            (LegKind::Hover, _) => 0.0,
+            (_, false) => horizontal / dur,
+            (_, true) if dist > 0.0 => speed * horizontal / dist,
+            (_, true) => 0.0,
+        };
+        let (airspeed, headwind) = air_relative(ground_speed, (dx, dy), leg_wind);
         legs.push(LegData {
             index: i + 1,
             kind: leg.kind,
@@ -197,8 +211,8 @@ pub fn derive(m: &ast::Mission, diags: &mut Vec<Diagnostic>, departures: &mut Ve
             duration: dur,
             length: len,
             length_overridden: overridden,
-            speed: len / dur,
-            vrate: dz / dur,
+            speed,
+            vrate: if dur.is_finite() { dz / dur } else { 0.0 },
             dx,
             dy,
             dz,
@@ -208,6 +222,12 @@ pub fn derive(m: &ast::Mission, diags: &mut Vec<Diagnostic>, departures: &mut Ve
             x_end: to[0],
             z_start: from[2],
             z_end: to[2],
+            wind_speed: leg_wind.speed,
+            wind_from: leg_wind.from,
+            airspeed,
+            ground_speed,
+            headwind,
+            event: leg.until.clone().map(|condition| LegEvent { condition, open: leg.duration.is_none() && leg.speed.is_none() }),
         });
         at = Some(to);
     }
@@ -215,6 +235,180 @@ pub fn derive(m: &ast::Mission, diags: &mut Vec<Diagnostic>, departures: &mut Ve
     diags.append(&mut b.diags);
     departures.append(&mut b.departures);
     ok.then(|| MissionData { name: m.name.name.clone(), title: m.title.as_ref().map(|t| t.value.clone()).unwrap_or_default(), legs })
+}
+
+fn waypoint(b: &mut Builder, p: &ast::Point) -> Option<[f64; 3]> {
+    let c: Vec<Option<f64>> = p.coords.iter().map(|e| const_expr(b, e, Dim::base(0), "a waypoint coordinate")).collect();
+    let c: Vec<f64> = c.into_iter().collect::<Option<Vec<_>>>()?;
+    Some(if c.len() == 2 { [c[0], 0.0, c[1]] } else { [c[0], c[1], c[2]] })
+}
+
+/// Where a leg ends: its waypoint, its altitude above the start's x and y, or (a hover) the
+/// start. None when a coordinate failed or the start is unknown.
+fn leg_end(b: &mut Builder, leg: &ast::Leg, from: Option<[f64; 3]>) -> Option<[f64; 3]> {
+    if let Some(p) = &leg.to {
+        return waypoint(b, p);
+    }
+    let Some(e) = &leg.altitude else { return from };
+    let z = const_expr(b, e, Dim::base(0), "an altitude");
+    if leg.kind == LegKind::Cruise {
+        b.error(
+            Diagnostic::error("E0722", "a cruise cannot go to an altitude")
+                .at(e.span)
+                .label("a cruise is level flight: give it a waypoint")
+                .hint("write `cruise to (x, y, z) ...`, or `climb to 76.2 m ...` to change altitude"),
+        );
+        return None;
+    }
+    let [x, y, _] = from?;
+    Some([x, y, z?])
+}
+
+/// How a leg's time is given: a duration (`in`, `for`), a speed along the path (`at`), or
+/// only a cap (`hover until ... [within T]`, infinite without `within`).
+#[derive(Clone, Copy)]
+enum Timing {
+    Duration(f64),
+    Speed(f64),
+    Cap(f64),
+}
+
+fn leg_timing(b: &mut Builder, leg: &ast::Leg) -> Option<Timing> {
+    let time = Dim::base(2);
+    if let Some(e) = &leg.duration {
+        let d = const_expr(b, e, time, "a leg duration")?;
+        if d <= 0.0 {
+            b.error(Diagnostic::error("E0404", "a leg must last longer than zero").at(e.span).label(format!("{d} s")));
+        }
+        return Some(Timing::Duration(d));
+    }
+    if let Some(e) = &leg.speed {
+        let v = const_expr(b, e, Dim::base(0).div(&time).unwrap_or(Dim::NONE), "a leg speed")?;
+        if !(v > 0.0) {
+            b.error(
+                Diagnostic::error("E0720", "a leg's speed must be greater than zero")
+                    .at(e.span)
+                    .label(format!("{v} m/s"))
+                    .hint("`at` gives the speed along the path; use `hover ... for <time>` to stay in place"),
+            );
+            return None;
+        }
+        return Some(Timing::Speed(v));
+    }
+    match &leg.within {
+        Some(e) => {
+            let t = const_expr(b, e, time, "a leg's `within` time")?;
+            if !(t > 0.0) {
+                b.error(
+                    Diagnostic::error("E0725", "`within` must be a time greater than zero")
+                        .at(e.span)
+                        .label(format!("{t} s"))
+                        .hint("`within` caps how long the leg may wait for its condition"),
+                );
+                return None;
+            }
+            Some(Timing::Cap(t))
+        }
+        None => Some(Timing::Cap(f64::INFINITY)),
+    }
+}
+
+/// The leg's duration (its cap for an event leg): a speed leg takes its length at its speed,
+/// which must give a positive, finite time (E0721).
+fn duration_of(b: &mut Builder, leg: &ast::Leg, t: Timing, length: f64) -> Option<f64> {
+    match t {
+        Timing::Duration(d) | Timing::Cap(d) => Some(d),
+        Timing::Speed(v) => {
+            let d = length / v;
+            if d > 0.0 && d.is_finite() {
+                return Some(d);
+            }
+            let span = leg.speed.as_ref().map_or(leg.span, |e| e.span);
+            b.error(
+                Diagnostic::error("E0721", format!("this leg would take {d} s: {length} m at {v} m/s"))
+                    .at(span)
+                    .label("the leg's length over this speed is not a positive, finite time")
+                    .hint("a leg given by speed needs a length greater than zero and a speed it can be flown at"),
+            );
+            None
+        }
+    }
+}
+
+/// E0405 when the leg kind does not match its motion.
+fn check_kind(b: &mut Builder, leg: &ast::Leg, i: usize, dz: f64, horizontal: f64) {
+    let kind_ok = match leg.kind {
+        LegKind::Climb => dz > 0.0,
+        LegKind::Descend => dz < 0.0,
+        LegKind::Cruise => dz == 0.0 && horizontal > 0.0,
+        LegKind::Hover => true,
+    };
+    if kind_ok {
+        return;
+    }
+    let why = match leg.kind {
+        LegKind::Climb => format!("a climb must gain altitude, this leg changes z by {dz} m"),
+        LegKind::Descend => format!("a descent must lose altitude, this leg changes z by {dz} m"),
+        _ if dz != 0.0 => format!("a cruise is level flight, this leg changes z by {dz} m"),
+        _ => "a cruise must move horizontally; use `hover ... for <time>` to stay in place".into(),
+    };
+    b.error(
+        Diagnostic::error("E0405", format!("leg {} is not a {}", i + 1, leg.kind.name()))
+            .at(leg.span)
+            .label(why)
+            .hint("the leg kind must match its waypoints: climb (dz > 0), descend (dz < 0), cruise (level), hover (no motion)"),
+    );
+}
+
+/// A leg that moves and may end early must be the mission's last: the next leg would start
+/// at a waypoint the vehicle has not reached (E0723).
+fn event_placement(b: &mut Builder, leg: &ast::Leg, last: bool) {
+    let Some(cond) = &leg.until else { return };
+    if leg.kind != LegKind::Hover && !last {
+        b.error(
+            Diagnostic::error("E0723", format!("a {} that ends on an event must be the mission's last leg", leg.kind.name()))
+                .at(cond.span)
+                .label("this leg may stop before its waypoint, where the next leg would start")
+                .hint("end the mission with this leg, or end a `hover until ...` instead (a hover does not move)"),
+        );
+    }
+}
+
+/// A wind: speed (m/s, at least zero) and the direction it blows from (radians clockwise
+/// from north).
+#[derive(Clone, Copy)]
+struct WindData {
+    speed: f64,
+    from: f64,
+}
+
+const CALM: WindData = WindData { speed: 0.0, from: 0.0 };
+
+fn wind(b: &mut Builder, w: &ast::Wind) -> Option<WindData> {
+    let speed = const_expr(b, &w.speed, Dim::base(0).div(&Dim::base(2)).unwrap_or(Dim::NONE), "a wind speed");
+    let from = const_expr(b, &w.from, Dim::NONE, "a wind direction");
+    let speed = speed?;
+    if speed < 0.0 {
+        b.error(
+            Diagnostic::error("E0728", "a wind speed cannot be negative")
+                .at(w.speed.span)
+                .label(format!("{speed} m/s"))
+                .hint("give the direction the wind blows from instead: `wind 5 m/s from 270 deg`"),
+        );
+        return None;
+    }
+    Some(WindData { speed, from: from? })
+}
+
+/// (airspeed, headwind) of a vehicle moving at `ground_speed` along (dx, dy) in `w`. A leg
+/// without horizontal motion faces into the wind, so its headwind is the wind speed.
+fn air_relative(ground_speed: f64, (dx, dy): (f64, f64), w: WindData) -> (f64, f64) {
+    // The unit vector towards where the wind comes from; the air moves the other way.
+    let (fx, fy) = (w.from.sin(), w.from.cos());
+    let h = (dx * dx + dy * dy).sqrt();
+    let (tx, ty) = if h > 0.0 { (dx / h, dy / h) } else { (fx, fy) };
+    let (ax, ay) = (ground_speed * tx + w.speed * fx, ground_speed * ty + w.speed * fy);
+    ((ax * ax + ay * ay).sqrt(), w.speed * (fx * tx + fy * ty))
 }
 
 /// The integrator step of a study or a sweep (`what`, named `name`): a positive time (E0472

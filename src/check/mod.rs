@@ -22,6 +22,7 @@ use crate::loader::World;
 use crate::syntax::ast;
 use crate::units::Dim;
 
+pub mod event;
 pub mod expr;
 pub mod geometry;
 pub mod graph;

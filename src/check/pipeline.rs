@@ -11,7 +11,8 @@ use crate::check::expr::{fits, plain_zero_in_offset_unit, show_ty, Builder, Oper
 use crate::check::geometry::{self, GeometryDef};
 pub use crate::check::graph::PipelineGraph;
 use crate::check::graph::{self, refs, refs_poisoned, Node};
-use crate::check::mission::{dim3, LEG_FIELDS, LEG_FLAGS};
+use crate::check::event::{self, EventSlot};
+use crate::check::mission::{dim3, MissionData, LEG_FIELDS, LEG_FLAGS, WIND_FIELDS};
 use crate::check::{model, si_label, source_text, Context, Departure};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{self, Expr, ExprKind, PipelineMember, Reduction};
@@ -68,6 +69,8 @@ pub struct Program {
     pub design_inputs: Vec<(String, u32)>,
     pub atmospheres: Arc<Vec<Atmosphere>>,
     pub names: Vec<String>,
+    /// The bool slot of each `until` condition of the missions this program runs.
+    pub events: Vec<EventSlot>,
 }
 
 impl Program {
@@ -125,8 +128,21 @@ const TABLE_COLUMNS: [&str; 16] = [
 /// Compiles `pipe` for geometry `g`; `design_inputs` name the geometry parameters (`mass`)
 /// and stage inputs (`rotor.kappa`) a sweep sets per design point.
 pub fn compile(cx: &Context, pipe: &ast::Pipeline, g: &GeometryDef, design_inputs: &[String]) -> Compiled {
+    compile_for(cx, pipe, g, design_inputs, &[])
+}
+
+/// [`compile`] for a program that runs over `missions`: their `until` conditions are
+/// compiled in the pipeline's scope too.
+pub fn compile_for(
+    cx: &Context,
+    pipe: &ast::Pipeline,
+    g: &GeometryDef,
+    design_inputs: &[String],
+    missions: &[&MissionData],
+) -> Compiled {
     let mut pc = PipelineCompiler::new(cx, pipe);
     let design_inputs = pc.bind_inputs(g, design_inputs);
+    pc.bind_wind_fields(missions);
     pc.declare_states();
     let (nodes, members) = pc.stage_graph();
     let order = match graph::order(&nodes) {
@@ -140,6 +156,7 @@ pub fn compile(cx: &Context, pipe: &ast::Pipeline, g: &GeometryDef, design_input
     let node_index = first_index(&nodes);
     let sinks = pc.rates_and_outputs(&node_index);
     pc.check_outputs();
+    pc.events = event::compile(&mut pc.b, &pc.scope, pipe, missions);
     let graph = PipelineGraph { name: pipe.name.name.clone(), nodes, sinks };
     if !pc.b.diags.is_empty() {
         return Compiled { program: None, diags: pc.b.diags, departures: pc.b.departures, graph: Some(graph) };
@@ -174,6 +191,7 @@ struct PipelineCompiler<'c, 'w> {
     rate_spans: HashMap<usize, Span>,
     /// A stage was skipped because its module failed to load: the loader said why.
     reported_by_loader: bool,
+    events: Vec<EventSlot>,
 }
 
 impl<'c, 'w> PipelineCompiler<'c, 'w> {
@@ -190,6 +208,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             outputs: Vec::new(),
             rate_spans: HashMap::new(),
             reported_by_loader: false,
+            events: Vec::new(),
         }
     }
 
@@ -234,6 +253,25 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         }
         self.scope.groups.insert("leg".into(), leg);
         slots
+    }
+
+    /// The wind quantities of `leg.*`, after the flags, for a pipeline that may read them
+    /// (in its text or in a condition of its missions); the others keep the slots they had
+    /// before these quantities existed.
+    fn bind_wind_fields(&mut self, missions: &[&MissionData]) {
+        let world = self.cx.world;
+        let conditions = missions.iter().flat_map(|m| m.legs.iter()).filter_map(|l| l.event.as_ref());
+        let reads = event::may_read_wind(world.sources.text(self.pipe.span))
+            || conditions.into_iter().any(|e| event::may_read_wind(world.sources.text(e.condition.span)));
+        if !reads {
+            return;
+        }
+        let leg = self.scope.groups.get_mut("leg").expect("leg slots are bound first");
+        for (n, d, _) in WIND_FIELDS {
+            let s = self.b.input_slot(&format!("leg.{n}"), Var::Leg);
+            self.leg_slots.push(s);
+            leg.insert(n.to_string(), Val { ty: Ty::Num(dim3(*d)), var: Var::Leg, op: Operand::Slot(s) });
+        }
     }
 
     /// States come first: every member may read them. An initial value may read the geometry
@@ -596,6 +634,9 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         for o in &self.outputs {
             *outside.entry(o.slot).or_default() += 1;
         }
+        for e in &self.events {
+            *outside.entry(e.slot).or_default() += 1;
+        }
         for (s, _, _) in &self.states {
             *outside.entry(s.init).or_default() += 1;
             if let Some(r) = s.rate {
@@ -636,6 +677,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             design_inputs,
             atmospheres: Arc::clone(&self.cx.atmospheres),
             names: self.b.names,
+            events: self.events,
         };
         (program, self.b.departures)
     }

@@ -80,7 +80,8 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<Study> {
                 );
                 continue;
             }
-            let c = pipeline::compile(cx, &pipe.item, &def, &[]);
+            let runs_over: Vec<&MissionData> = mission_idx.iter().map(|&i| &cx.missions[i]).collect();
+            let c = pipeline::compile_for(cx, &pipe.item, &def, &[], &runs_over);
             cx.absorb(c.diags, c.departures);
             if let Some(g) = c.graph {
                 if !graphs.iter().any(|x| x.name == g.name) {

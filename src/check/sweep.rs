@@ -156,7 +156,8 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<SweepPlan> {
     }
     let points = count_points(cx, sw, &vary, sampling)?;
     let names: Vec<String> = vary.iter().map(|v| v.name.clone()).collect();
-    let compiled = pipeline::compile(cx, pipe, &geo, &names);
+    let runs_over: Vec<&MissionData> = missions.iter().collect();
+    let compiled = pipeline::compile_for(cx, pipe, &geo, &names, &runs_over);
     cx.absorb(compiled.diags, compiled.departures);
     let program = compiled.program?;
     let post_inputs: Vec<Option<u32>> = names

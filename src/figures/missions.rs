@@ -33,7 +33,8 @@ fn profile(m: &MissionData) -> Stacked {
     for l in &m.legs {
         let (s0, t0) = (s, t);
         s += l.horizontal;
-        t += l.duration;
+        // An uncapped `hover until` has no planned end: it is drawn as an instant.
+        t += if l.duration.is_finite() { l.duration } else { 0.0 };
         by_distance.push((s, l.z_end));
         by_time.push((t, l.z_end));
         mids.push(((s0 + s) / 2.0, (t0 + t) / 2.0, (l.z_start + l.z_end) / 2.0));

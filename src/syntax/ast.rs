@@ -101,6 +101,16 @@ pub struct Mission {
     pub start: Point,
     pub legs: Vec<Leg>,
     pub span: Span,
+    /// `wind SPEED from DIRECTION` after `start`: the wind of every leg without its own.
+    pub wind: Option<Wind>,
+}
+
+/// `wind SPEED from DIRECTION`: the direction the wind blows from, clockwise from north (+y).
+#[derive(Clone, Debug)]
+pub struct Wind {
+    pub speed: Expr,
+    pub from: Expr,
+    pub span: Span,
 }
 
 #[derive(Clone, Debug)]
@@ -133,11 +143,21 @@ impl LegKind {
 pub struct Leg {
     pub kind: LegKind,
     pub label: Option<Str>,
-    /// `None` for hover legs.
+    /// `None` for hover legs and for legs to an altitude.
     pub to: Option<Point>,
-    pub duration: Expr,
+    /// `in TIME` (or a hover's `for TIME`); `None` when the leg is given by speed or event.
+    pub duration: Option<Expr>,
     pub length: Option<Expr>,
     pub span: Span,
+    /// `to Z`: an altitude, x and y unchanged.
+    pub altitude: Option<Expr>,
+    /// `at SPEED`: the speed along the path.
+    pub speed: Option<Expr>,
+    /// `until CONDITION`: the leg ends at the first step at which it holds.
+    pub until: Option<Expr>,
+    /// `within TIME`: the cap of an open-ended `hover until`.
+    pub within: Option<Expr>,
+    pub wind: Option<Wind>,
 }
 
 #[derive(Clone, Debug)]

@@ -73,6 +73,7 @@ impl Lower {
                 let mut title = None;
                 let mut start = None;
                 let mut legs = Vec::new();
+                let mut wind = None;
                 for m in it {
                     match m.as_rule() {
                         Rule::string => title = Some(self.string(m)),
@@ -80,10 +81,11 @@ impl Lower {
                             let pt = m.into_inner().find(|x| x.as_rule() == Rule::point)?;
                             start = Some(self.point(pt));
                         }
+                        Rule::wind_clause => wind = Some(self.wind(m)),
                         _ => legs.push(self.leg(m)),
                     }
                 }
-                Item::Mission(Mission { name, title, start: start?, legs, span })
+                Item::Mission(Mission { name, title, start: start?, legs, span, wind })
             }
             Rule::atmosphere_item => {
                 let name = self.ident(it.next()?);
@@ -281,7 +283,19 @@ impl Lower {
         let inner = p.into_inner().next().unwrap();
         let hover = inner.as_rule() == Rule::hover_leg;
         let mut kind = LegKind::Hover;
-        let (mut label, mut to, mut duration, mut length) = (None, None, None, None);
+        let mut leg = Leg {
+            kind,
+            label: None,
+            to: None,
+            duration: None,
+            length: None,
+            span,
+            altitude: None,
+            speed: None,
+            until: None,
+            within: None,
+            wind: None,
+        };
         for m in inner.into_inner() {
             match m.as_rule() {
                 Rule::leg_kind => {
@@ -291,19 +305,33 @@ impl Lower {
                         _ => LegKind::Cruise,
                     }
                 }
-                Rule::string => label = Some(self.string(m)),
-                Rule::point => to = Some(self.point(m)),
-                Rule::expr => duration = Some(self.expr(m)),
-                Rule::length_clause => {
-                    length = m.into_inner().find(|x| x.as_rule() == Rule::expr).map(|e| self.expr(e));
-                }
+                Rule::string => leg.label = Some(self.string(m)),
+                Rule::point => leg.to = Some(self.point(m)),
+                Rule::altitude => leg.altitude = self.clause_expr(m),
+                Rule::in_clause | Rule::for_clause => leg.duration = self.clause_expr(m),
+                Rule::at_clause => leg.speed = self.clause_expr(m),
+                Rule::length_clause => leg.length = self.clause_expr(m),
+                Rule::until_clause => leg.until = self.clause_expr(m),
+                Rule::within_clause => leg.within = self.clause_expr(m),
+                Rule::wind_clause => leg.wind = Some(self.wind(m)),
                 _ => {}
             }
         }
-        if hover {
-            kind = LegKind::Hover;
-        }
-        Leg { kind, label, to, duration: duration.unwrap(), length, span }
+        leg.kind = if hover { LegKind::Hover } else { kind };
+        leg
+    }
+
+    /// The expression of a clause such as `at 2 m/s` or `until x > 0`.
+    fn clause_expr(&mut self, p: P) -> Option<Expr> {
+        p.into_inner().find(|x| x.as_rule() == Rule::expr).map(|e| self.expr(e))
+    }
+
+    fn wind(&mut self, p: P) -> Wind {
+        let span = self.span(&p);
+        let mut e = p.into_inner().filter(|x| x.as_rule() == Rule::expr);
+        let speed = self.expr(e.next().unwrap());
+        let from = self.expr(e.next().unwrap());
+        Wind { speed, from, span }
     }
 
     fn pipeline_member(&mut self, p: P) -> PipelineMember {

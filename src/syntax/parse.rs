@@ -281,7 +281,14 @@ fn rule_name(r: &Rule) -> Option<&'static str> {
             "a leg (`climb`, `cruise`, `descend` or `hover`)"
         }
         to_kw => "`to`",
-        for_kw => "`for`",
+        for_kw | for_clause => "`for`",
+        in_clause => "`in`",
+        altitude => "an altitude",
+        at_clause | at_kw => "`at <speed>`",
+        until_clause | until_kw => "`until <condition>`",
+        within_clause | within_kw => "`within <time>`",
+        wind_clause | wind_kw => "`wind <speed> from <direction>`",
+        from_kw => "`from <direction>`",
         length_clause | length_kw => "`length`",
         point => "a point `(x, y, z)`",
         table_source | table_kw => "`table \"file.csv\"`",
