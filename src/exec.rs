@@ -254,6 +254,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
             }
         }
         if taken == n && !event_met_at_end(p, &plan, slots) {
+            durations.push(plan.flown(n, leg.duration, dt));
             return unended(p, m, li, legs, durations, total_steps + n);
         }
         let n = taken;

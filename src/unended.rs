@@ -5,7 +5,6 @@
 use crate::check::Study;
 use crate::diag::{Diagnostic, Sources};
 use crate::exec::CaseResult;
-use crate::numfmt::shortest;
 
 /// At most this many cases are reported: the first few say what is wrong.
 const MAX_REPORTS: usize = 5;
@@ -22,7 +21,7 @@ pub fn check(study: &Study, results: &[CaseResult], sources: &Sources) -> Vec<Di
         let leg = &m.legs[li];
         let Some(ev) = &leg.event else { continue };
         let cap = if leg.duration.is_finite() {
-            format!("within its {} s", shortest(leg.duration))
+            format!("within its {} s", leg.duration)
         } else {
             format!("within the mission's budget of {:.0e} steps", crate::check::mission::MAX_MISSION_STEPS)
         };
