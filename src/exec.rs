@@ -373,13 +373,7 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
             (Some(si), _) => slots[p.states[si].slot as usize],
             (None, Reduction::First) if deferred(o) => run.first[i],
             (None, Reduction::Last) if deferred(o) => last[i],
-            _ => {
-                let mut r = [0.0; LANES];
-                for l in 0..LANES {
-                    r[l] = run.acc[i][l].value(o.reduction);
-                }
-                r
-            }
+            _ => std::array::from_fn(|l| run.acc[i][l].value(o.reduction)),
         })
         .collect();
     // A lane whose event never held has no results, as in `run_design`.
@@ -438,16 +432,15 @@ impl<'p> LaneRun<'p> {
             }
         }
         for (k, &(_, r, neg)) in self.rates.iter().enumerate() {
-            let v = slots[r];
-            for l in 0..LANES {
-                self.incr[k][l] = if neg { -(v[l] * h) } else { v[l] * h };
+            for (x, v) in self.incr[k].iter_mut().zip(slots[r]) {
+                *x = if neg { -(v * h) } else { v * h };
             }
         }
         match active {
             None => {
                 for (k, &(s, _, _)) in self.rates.iter().enumerate() {
-                    for l in 0..LANES {
-                        slots[s][l] += self.incr[k][l];
+                    for (x, d) in slots[s].iter_mut().zip(&self.incr[k]) {
+                        *x += d;
                     }
                 }
             }
@@ -464,7 +457,13 @@ impl<'p> LaneRun<'p> {
     /// Leg `li` of `m`, which ends on an event: each lane stops where its own condition
     /// holds (or at its cap), exactly as `run_design` stops for that design; the step code
     /// keeps running while any lane flies. A lane whose open leg never ends is `dead`.
-    fn event_leg(&mut self, slots: &mut [Lane], (m, li, dt): (&MissionData, usize, f64), used: &mut [u64; LANES], dead: &mut [bool; LANES]) {
+    fn event_leg(
+        &mut self,
+        slots: &mut [Lane],
+        (m, li, dt): (&MissionData, usize, f64),
+        used: &mut [u64; LANES],
+        dead: &mut [bool; LANES],
+    ) {
         let p = self.p;
         let atm = p.atmospheres.as_slice();
         let plans: [LegPlan; LANES] = std::array::from_fn(|l| leg_plan(p, m, li, dt, used[l]));

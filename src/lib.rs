@@ -22,7 +22,7 @@ pub mod plot;
 pub mod sweep;
 pub mod syntax;
 pub mod thesis;
-pub mod unit_expr;
 pub mod unended;
+pub mod unit_expr;
 pub mod units;
 pub mod vm;

@@ -7,11 +7,11 @@ use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 use crate::atmosphere::Atmosphere;
+use crate::check::event::{self, EventSlot};
 use crate::check::expr::{fits, plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
 use crate::check::geometry::{self, GeometryDef};
 pub use crate::check::graph::PipelineGraph;
 use crate::check::graph::{self, refs, refs_poisoned, Node};
-use crate::check::event::{self, EventSlot};
 use crate::check::mission::{dim3, MissionData, LEG_FIELDS, LEG_FLAGS, WIND_FIELDS};
 use crate::check::{model, si_label, source_text, Context, Departure};
 use crate::diag::{Diagnostic, Span};
@@ -133,13 +133,7 @@ pub fn compile(cx: &Context, pipe: &ast::Pipeline, g: &GeometryDef, design_input
 
 /// [`compile`] for a program that runs over `missions`: their `until` conditions are
 /// compiled in the pipeline's scope too.
-pub fn compile_for(
-    cx: &Context,
-    pipe: &ast::Pipeline,
-    g: &GeometryDef,
-    design_inputs: &[String],
-    missions: &[&MissionData],
-) -> Compiled {
+pub fn compile_for(cx: &Context, pipe: &ast::Pipeline, g: &GeometryDef, design_inputs: &[String], missions: &[&MissionData]) -> Compiled {
     let mut pc = PipelineCompiler::new(cx, pipe);
     let design_inputs = pc.bind_inputs(g, design_inputs);
     pc.bind_wind_fields(missions);
