@@ -253,7 +253,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
                 }
             }
         }
-        if taken == n && !event_met_at_end(p, &plan, slots) {
+        if taken == n && plan.event.is_some() && !event_met_at_end(p, &plan, slots) {
             durations.push(plan.flown(n, leg.duration, dt));
             return unended(p, m, li, legs, durations, total_steps + n);
         }
@@ -303,6 +303,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
 /// After a leg with `until` took all its steps: whether it may end there. A leg with a
 /// planned end (`in`, `at`, `for`) always may; an open one only if its condition holds on
 /// the last state (the step code runs once more to tell, and its values are not used).
+#[inline(never)]
 fn event_met_at_end(p: &Program, plan: &LegPlan, slots: &mut [f64]) -> bool {
     match plan.event {
         None => true,
@@ -316,6 +317,8 @@ fn event_met_at_end(p: &Program, plan: &LegPlan, slots: &mut [f64]) -> bool {
 }
 
 /// The result of a case stopped at leg `li`, whose condition never held: NaN from that leg on.
+#[cold]
+#[inline(never)]
 fn unended(p: &Program, m: &MissionData, li: usize, mut legs: Vec<Vec<f64>>, mut durations: Vec<f64>, steps: u64) -> CaseResult {
     let nan = vec![f64::NAN; p.outputs.len()];
     legs.resize(m.legs.len(), nan.clone());
