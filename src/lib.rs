@@ -25,6 +25,7 @@ pub mod sweep;
 pub mod syntax;
 pub mod table;
 pub mod thesis;
+pub mod unended;
 pub mod unit_expr;
 pub mod units;
 pub mod vm;
