@@ -31,6 +31,9 @@ pub enum Un {
     Cosd,
     Tand,
     Atand,
+    Sinh,
+    Cosh,
+    Tanh,
     Not,
     IsNan,
 }
@@ -549,19 +552,64 @@ unsafe fn run_ops(ops: &[Op], t: &Tables, s: *mut f64, atmospheres: &[Atmosphere
                     (d2, v * get(c2))
                 }
                 Op::CmpSelectR(f, d, y, o, r_then) => (d, if compare(f, r, get(y)) == r_then { r } else { get(o) }),
-                // SAFETY: the caller's bounds cover the solve's body too.
-                Op::Solve(i, d) => (d, unsafe { run_solve(&t.solves[i as usize], t, s, atmospheres) }),
-                Op::Interp(i, d) => {
-                    let ip = &t.interps[i as usize];
-                    let (v, status, at) = ip.eval(get);
-                    set(ip.status, status);
-                    set(ip.info, at);
-                    (d, v)
-                }
+                // Out of line: the dispatch loop of plain code must not pay for them.
+                // SAFETY: the caller's bounds cover the solve's body and the table's slots.
+                Op::Solve(..) | Op::Interp(..) => unsafe { rare_op(op, t, s, atmospheres) },
             };
             set(d, v);
             r = v;
         }
+    }
+}
+
+/// A solve or an interpolation: (slot written, value).
+///
+/// # Safety
+/// As [`run_ops`].
+#[cold]
+#[inline(never)]
+unsafe fn rare_op(op: &Op, t: &Tables, s: *mut f64, atmospheres: &[Atmosphere]) -> (u32, f64) {
+    let set = |i: u32, v: f64| unsafe { *s.add(i as usize) = v };
+    match *op {
+        Op::Solve(i, d) => (d, unsafe { run_solve(&t.solves[i as usize], t, s, atmospheres) }),
+        Op::Interp(i, d) => {
+            let ip = &t.interps[i as usize];
+            let (v, status, at) = ip.eval(|k| unsafe { *s.add(k as usize) });
+            set(ip.status, status);
+            set(ip.info, at);
+            (d, v)
+        }
+        _ => unreachable!("only solves and interpolations are rare"),
+    }
+}
+
+/// [`rare_op`] over lanes; returns the slot written.
+///
+/// # Safety
+/// As [`run_ops_lanes`].
+#[cold]
+#[inline(never)]
+unsafe fn rare_op_lanes(op: &Op, t: &Tables, s: *mut Lane, atmospheres: &[Atmosphere]) -> u32 {
+    let get = |i: u32| unsafe { *s.add(i as usize) };
+    let set = |i: u32, v: Lane| unsafe { *s.add(i as usize) = v };
+    match *op {
+        Op::Solve(i, d) => {
+            let v = unsafe { run_solve_lanes(&t.solves[i as usize], t, s, atmospheres) };
+            set(d, v);
+            d
+        }
+        Op::Interp(i, d) => {
+            let ip = &t.interps[i as usize];
+            let (mut v, mut status, mut at) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                (v[l], status[l], at[l]) = ip.eval(|k| get(k)[l]);
+            }
+            set(ip.status, status);
+            set(ip.info, at);
+            set(d, v);
+            d
+        }
+        _ => unreachable!("only solves and interpolations are rare"),
     }
 }
 
@@ -858,22 +906,9 @@ unsafe fn run_ops_lanes(ops: &[Op], t: &Tables, s: *mut Lane, atmospheres: &[Atm
                     let (r, y, o) = (get(prev), get(y), get(o));
                     lanes!(d, l, if compare(f, r[l], y[l]) == r_then { r[l] } else { o[l] })
                 }
-                Op::Solve(i, d) => {
-                    // SAFETY: the caller's bounds cover the solve's body too.
-                    let v = unsafe { run_solve_lanes(&t.solves[i as usize], t, s, atmospheres) };
-                    set(d, v);
-                    prev = d;
-                }
-                Op::Interp(i, d) => {
-                    let ip = &t.interps[i as usize];
-                    let (mut v, mut status, mut at) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-                    for l in 0..LANES {
-                        (v[l], status[l], at[l]) = ip.eval(|k| get(k)[l]);
-                    }
-                    set(ip.status, status);
-                    set(ip.info, at);
-                    set(d, v);
-                    prev = d;
+                Op::Solve(..) | Op::Interp(..) => {
+                    // SAFETY: the caller's bounds cover the solve's body and the table's slots.
+                    prev = unsafe { rare_op_lanes(op, t, s, atmospheres) };
                 }
             }
         }
@@ -912,6 +947,9 @@ pub fn un(f: Un, x: f64) -> f64 {
         Un::Cosd => cosd(x),
         Un::Tand => sind(x) / cosd(x),
         Un::Atand => (180.0 / std::f64::consts::PI) * x.atan(),
+        Un::Sinh => x.sinh(),
+        Un::Cosh => x.cosh(),
+        Un::Tanh => x.tanh(),
         Un::Not => b(x == 0.0),
         Un::IsNan => b(x.is_nan()),
     }

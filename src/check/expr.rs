@@ -727,7 +727,10 @@ impl Builder {
                     };
                     let Some(r) = Ratio::from_f64(ev) else {
                         self.error(
-                            Diagnostic::error("E0319", format!("exponent {ev} of a dimensioned base is not a simple fraction")).at(b.span),
+                            Diagnostic::error("E0319", format!("exponent {ev} of a dimensioned base is not a simple fraction"))
+                                .at(b.span)
+                                .label(format!("the base is {da}"))
+                                .hint("raise a ratio to the power instead, so the unit stays exact: Peukert's `I^1.05` is `(I / 1 A)^1.05`, a plain number, times the unit it should have"),
                         );
                         return None;
                     };
@@ -786,6 +789,17 @@ impl Builder {
             }
         }
         let name = ast::path_name(callee);
+        if matches!(name.as_str(), "sind" | "cosd" | "tand") && !self.functions.contains_key(&name) {
+            if let Some((at, unit)) = args.first().and_then(angle_literal) {
+                self.error(
+                    Diagnostic::error("E0328", format!("`{name}` takes a plain number of degrees, not an angle in `{unit}`"))
+                        .at(at)
+                        .label(format!("`{unit}` already converts to radians, so `{name}` would read it as degrees again"))
+                        .hint(format!("write `{name}(30)` for 30 degrees, or `{}(30 deg)`", &name[..name.len() - 1])),
+                );
+                return None;
+            }
+        }
         if let Some(f) = self.functions.get(&name).cloned() {
             return self.call_function(&f, args, scope, span);
         }
@@ -906,6 +920,53 @@ impl Builder {
     }
 }
 
+/// The first number in `e` written with an angle unit (`30 deg`, `0.5 rad`), if any.
+fn angle_literal(e: &Expr) -> Option<(Span, String)> {
+    const ANGLES: [&str; 7] = ["rad", "mrad", "deg", "°", "rev", "turn", "arcmin"];
+    let mut found = None;
+    walk_units(e, &mut |u: &UnitExpr| {
+        if found.is_none() {
+            if let ast::UnitKind::Symbol(s) = &u.kind {
+                if ANGLES.contains(&s.as_str()) {
+                    found = Some((u.span, s.clone()));
+                }
+            }
+        }
+    });
+    found
+}
+
+/// Every unit symbol written in a number literal of `e`.
+fn walk_units(e: &Expr, f: &mut dyn FnMut(&UnitExpr)) {
+    fn unit(u: &UnitExpr, f: &mut dyn FnMut(&UnitExpr)) {
+        match &u.kind {
+            ast::UnitKind::Pow(b, _) => unit(b, f),
+            ast::UnitKind::Mul(a, b) | ast::UnitKind::Div(a, b) => {
+                unit(a, f);
+                unit(b, f);
+            }
+            _ => f(u),
+        }
+    }
+    match &e.kind {
+        ExprKind::Number { unit: Some(u), .. } => unit(u, f),
+        ExprKind::Number { .. } | ExprKind::Bool(_) | ExprKind::Path(_) => {}
+        ExprKind::Call { args, .. } | ExprKind::Array(args) => args.iter().for_each(|a| walk_units(a, f)),
+        ExprKind::Unary(_, a) => walk_units(a, f),
+        ExprKind::Binary(_, a, b) | ExprKind::Index(a, b) => {
+            walk_units(a, f);
+            walk_units(b, f);
+        }
+        ExprKind::If(a, b, c) => {
+            walk_units(a, f);
+            walk_units(b, f);
+            walk_units(c, f);
+        }
+        // A departure or a solve states its own units: not looked into.
+        ExprKind::Departure { .. } | ExprKind::Solve(_) => {}
+    }
+}
+
 pub(super) fn unify(a: &Ty, b: &Ty) -> Option<Ty> {
     match (a, b) {
         (Ty::Zero, Ty::Zero) => Some(Ty::Zero),
@@ -1015,6 +1076,9 @@ static BUILTINS: &[(&str, F)] = &[
     ("cosd", F::Un(Un::Cosd, DimRule::Dimensionless)),
     ("tand", F::Un(Un::Tand, DimRule::Dimensionless)),
     ("atand", F::Un(Un::Atand, DimRule::Dimensionless)),
+    ("sinh", F::Un(Un::Sinh, DimRule::Dimensionless)),
+    ("cosh", F::Un(Un::Cosh, DimRule::Dimensionless)),
+    ("tanh", F::Un(Un::Tanh, DimRule::Dimensionless)),
     ("atan2", F::Bin(Bin::Atan2, DimRule::Dimensionless)),
     ("hypot", F::Bin(Bin::Hypot, DimRule::Same)),
     ("min", F::MinMax(Bin::Min)),

@@ -372,6 +372,12 @@ impl Builder {
                         }
                     }
                     Un::Exp => vr,
+                    Un::Sinh => self.un(Un::Cosh, va, n),
+                    Un::Cosh => self.un(Un::Sinh, va, n),
+                    Un::Tanh => {
+                        let r2 = self.bin(Bin::Mul, vr, vr, n);
+                        self.bin(Bin::Sub, k(1.0), r2, n)
+                    }
                     Un::Ln => self.bin(Bin::Div, k(1.0), va, n),
                     Un::Log10 => {
                         let t = self.bin(Bin::Mul, va, k(std::f64::consts::LN_10), n);

@@ -479,12 +479,21 @@ impl Lower {
                 acc
             }
             Rule::simple_unit_chain => {
+                // unit_power (unit_times unit_power)* ("/" unit_power)*
                 let mut it = p.into_inner();
                 let mut acc = self.unit_expr(it.next().unwrap());
-                for rhs in it {
-                    let rhs = self.unit_expr(rhs);
+                let mut times = false;
+                for x in it {
+                    if x.as_rule() == Rule::unit_times {
+                        times = true;
+                        continue;
+                    }
+                    let rhs = self.unit_expr(x);
                     let s = acc.span.to(rhs.span);
-                    acc = UnitExpr { kind: UnitKind::Div(Box::new(acc), Box::new(rhs)), span: s, shape: None };
+                    let kind =
+                        if times { UnitKind::Mul(Box::new(acc), Box::new(rhs)) } else { UnitKind::Div(Box::new(acc), Box::new(rhs)) };
+                    acc = UnitExpr { kind, span: s, shape: None };
+                    times = false;
                 }
                 acc
             }
