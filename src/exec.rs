@@ -6,6 +6,7 @@
 use rayon::prelude::*;
 
 use crate::check::expr::Var;
+use crate::check::pipeline::StateSpec;
 use crate::check::{MissionData, Program, Study};
 use crate::syntax::ast::Reduction;
 use crate::vm::{Lane, LANES};
@@ -215,6 +216,8 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
     for s in &p.states {
         slots[s.slot as usize] = slots[s.init as usize];
     }
+    let bounded = bounded_states(p);
+    clamp_states(&bounded, slots);
     // A set, not a scan: it is asked once per state and output (20,000 states made it 4e8).
     let state_slots: std::collections::HashSet<u32> = p.states.iter().map(|s| s.slot).collect();
     let is_state = |slot: u32| state_slots.contains(&slot);
@@ -303,6 +306,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
                     slots[s] += if neg { -(slots[r] * h) } else { slots[r] * h };
                 }
             }
+            clamp_states(&bounded, slots);
         }
         if taken == n && plan.event.is_some() && !event_met_at_end(p, &plan, slots) {
             durations.push(plan.flown(n, leg.duration, dt));
@@ -388,6 +392,7 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
     for s in &p.states {
         slots[s.slot as usize] = slots[s.init as usize];
     }
+    clamp_lanes(&bounded_states(p), slots);
     // A set, not a scan: it is asked once per state and output (20,000 states made it 4e8).
     let state_slots: std::collections::HashSet<u32> = p.states.iter().map(|s| s.slot).collect();
     let is_state = |slot: u32| state_slots.contains(&slot);
@@ -454,6 +459,7 @@ struct LaneRun<'p> {
     acc: Vec<[Acc; LANES]>,
     first: Vec<Lane>,
     started: bool,
+    bounded: Vec<(usize, usize, usize)>,
 }
 
 impl<'p> LaneRun<'p> {
@@ -470,6 +476,7 @@ impl<'p> LaneRun<'p> {
             acc: vec![[Acc::EMPTY; LANES]; nout],
             first: vec![[f64::NAN; LANES]; nout],
             started: false,
+            bounded: bounded_states(p),
         }
     }
 
@@ -512,6 +519,8 @@ impl<'p> LaneRun<'p> {
                 }
             }
         }
+        // A lane that has ended its leg keeps its (already bounded) state untouched anyway.
+        clamp_lanes(&self.bounded, slots);
     }
 
     /// Leg `li` of `m`, which ends on an event: each lane stops where its own condition
@@ -568,6 +577,29 @@ impl<'p> LaneRun<'p> {
         }
         for l in 0..LANES {
             used[l] += taken[l];
+        }
+    }
+}
+
+/// The bounded states: (state slot, low bound slot, high bound slot).
+fn bounded_states(p: &Program) -> Vec<(usize, usize, usize)> {
+    p.states.iter().filter_map(|s| s.bounds.map(|(lo, hi)| (s.slot as usize, lo as usize, hi as usize))).collect()
+}
+
+/// Clamps each bounded state to its bounds (after the initial value and every update).
+#[inline(always)]
+fn clamp_states(bounded: &[(usize, usize, usize)], slots: &mut [f64]) {
+    for &(s, lo, hi) in bounded {
+        slots[s] = StateSpec::clamp(slots[s], slots[lo], slots[hi]);
+    }
+}
+
+/// [`clamp_states`] over lanes.
+fn clamp_lanes(bounded: &[(usize, usize, usize)], slots: &mut [Lane]) {
+    for &(s, lo, hi) in bounded {
+        let (l, h) = (slots[lo], slots[hi]);
+        for ((x, lo), hi) in slots[s].iter_mut().zip(l).zip(h) {
+            *x = StateSpec::clamp(*x, lo, hi);
         }
     }
 }

@@ -175,6 +175,10 @@ fn trace(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize) -> 
     for s in &p.states {
         slots[s.slot as usize] = slots[s.init as usize];
         origin[s.slot as usize] = origin[s.init as usize].clone();
+        if let Some((lo, hi)) = s.bounds {
+            let x = slots[s.slot as usize];
+            slots[s.slot as usize] = crate::check::pipeline::StateSpec::clamp(x, slots[lo as usize], slots[hi as usize]);
+        }
     }
     if let Some(x) = found(&origin, &slots) {
         return (x, "for this design".into());
@@ -212,7 +216,10 @@ fn trace(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize) -> 
             }
             for (si, s) in p.states.iter().enumerate() {
                 let (slot, old) = (s.slot as usize, slots[s.slot as usize]);
-                let new = old + incr[si];
+                let mut new = old + incr[si];
+                if let Some((lo, hi)) = s.bounds {
+                    new = crate::check::pipeline::StateSpec::clamp(new, slots[lo as usize], slots[hi as usize]);
+                }
                 slots[slot] = new;
                 if !new.is_finite() && old.is_finite() {
                     let from_rate = s.rate.and_then(|r| origin[r as usize].clone());

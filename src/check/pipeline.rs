@@ -16,6 +16,7 @@ use crate::check::mission::{dim3, MissionData, LEG_FIELDS, LEG_FLAGS, WIND_FIELD
 use crate::check::require::{self, Requirement};
 use crate::check::{model, si_label, source_text, Context, Departure};
 use crate::diag::{Diagnostic, Span};
+use crate::numfmt::shortest;
 use crate::syntax::ast::{self, Expr, ExprKind, PipelineMember, Reduction};
 use crate::units::Dim;
 use crate::vm::{Code, Op};
@@ -29,6 +30,22 @@ pub struct StateSpec {
     /// The rate is minus the value in `rate` (a final negation folded into the update:
     /// `s + (-x)*h` and `s - x*h` are the same bits).
     pub negate: bool,
+    /// Slots of the bounds the state is clamped to after every update (`in [lo, hi]`).
+    pub bounds: Option<(u32, u32)>,
+}
+
+impl StateSpec {
+    /// `v` clamped to the state's bounds (NaN stays NaN: a bound never hides a failure).
+    #[inline(always)]
+    pub fn clamp(v: f64, lo: f64, hi: f64) -> f64 {
+        if v < lo {
+            lo
+        } else if v > hi {
+            hi
+        } else {
+            v
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -287,8 +304,11 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         let mut init_scope = Scope { locals: HashMap::new(), ..self.scope.clone() };
         let mut state_group = HashMap::new();
         for m in &self.pipe.members {
-            let PipelineMember::State { name, unit, init } = m else { continue };
+            let PipelineMember::State { name, unit, init, bounds } = m else { continue };
             let ok = self.declare_state(name, unit, init, &init_scope);
+            if let (Some(_), Some(b)) = (ok, bounds) {
+                self.state_bounds(name, unit, b, &init_scope);
+            }
             if let Some(v) = ok {
                 self.scope.locals.insert(name.name.clone(), v);
                 state_group.insert(name.name.clone(), v);
@@ -333,8 +353,45 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         let slot = b.input_slot(&name.name, Var::Step);
         let init_slot = b.slot(iv);
         self.state_index.insert(name.name.clone(), self.states.len());
-        self.states.push((StateSpec { name: name.name.clone(), slot, init: init_slot, rate: None, negate: false }, u.dim, name.span));
+        self.states.push((
+            StateSpec { name: name.name.clone(), slot, init: init_slot, rate: None, negate: false, bounds: None },
+            u.dim,
+            name.span,
+        ));
         Some(Val { ty: Ty::Num(u.dim), var: Var::Step, op: Operand::Slot(slot) })
+    }
+
+    /// The bounds of the state just declared: of its dimension (E0456), per design at most,
+    /// and in order when known. The initial value is clamped as every update is.
+    fn state_bounds(&mut self, name: &ast::Ident, unit: &ast::UnitExpr, (lo, hi): &(Expr, Expr), scope: &Scope) {
+        let b = &mut self.b;
+        let Some(u) = b.unit(unit) else { return };
+        let (lv, hv) = (b.expr(lo, scope), b.expr(hi, scope));
+        let (Some(lv), Some(hv)) = (lv, hv) else { return };
+        for (v, e) in [(lv, lo), (hv, hi)] {
+            let why = if !fits(&v.ty, &u.dim) {
+                format!("a bound of state `{}` must be {}, this is {}", name.name, u.dim, show_ty(&v.ty))
+            } else if v.var > Var::Design {
+                format!("a bound of state `{}` must not depend on the leg or a state (this is {})", name.name, v.var.name())
+            } else {
+                continue;
+            };
+            b.error(Diagnostic::error("E0456", why).at(e.span).note(unit.span, "declared here"));
+            return;
+        }
+        if let (Some(l), Some(h)) = (lv.const_value(), hv.const_value()) {
+            if !(l <= h) {
+                b.error(
+                    Diagnostic::error("E0456", format!("the bounds of state `{}` are in the wrong order", name.name))
+                        .at(lo.span.to(hi.span))
+                        .label(format!("{} is above {}", shortest(l), shortest(h))),
+                );
+                return;
+            }
+        }
+        let (ls, hs) = (b.slot(lv), b.slot(hv));
+        let st = &mut self.states.last_mut().expect("the state just declared").0;
+        st.bounds = Some((ls, hs));
     }
 
     /// The stage graph over stages and lets, with the duplicate and reserved-name checks.
@@ -659,6 +716,10 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         }
         for (s, _, _) in &self.states {
             *outside.entry(s.init).or_default() += 1;
+            if let Some((lo, hi)) = s.bounds {
+                *outside.entry(lo).or_default() += 1;
+                *outside.entry(hi).or_default() += 1;
+            }
             if let Some(r) = s.rate {
                 *outside.entry(r).or_default() += 1;
             }

@@ -207,11 +207,35 @@ pub enum Reduction {
 
 #[derive(Clone, Debug)]
 pub enum PipelineMember {
-    State { name: Ident, unit: UnitExpr, init: Expr },
-    Stage { name: Ident, module: Ident, bindings: Vec<(Ident, Expr)>, span: Span },
-    Let { name: Ident, unit: Option<UnitExpr>, value: Expr },
-    Rate { name: Ident, value: Expr },
-    Output { name: Ident, reduction: Reduction, reduction_span: Span, value: Expr, unit: Option<UnitExpr> },
+    /// `state x: U = init` with optional bounds `in [lo, hi]`.
+    State {
+        name: Ident,
+        unit: UnitExpr,
+        init: Expr,
+        bounds: Option<Box<(Expr, Expr)>>,
+    },
+    Stage {
+        name: Ident,
+        module: Ident,
+        bindings: Vec<(Ident, Expr)>,
+        span: Span,
+    },
+    Let {
+        name: Ident,
+        unit: Option<UnitExpr>,
+        value: Expr,
+    },
+    Rate {
+        name: Ident,
+        value: Expr,
+    },
+    Output {
+        name: Ident,
+        reduction: Reduction,
+        reduction_span: Span,
+        value: Expr,
+        unit: Option<UnitExpr>,
+    },
     Require(Require),
 }
 

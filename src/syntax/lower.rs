@@ -394,7 +394,13 @@ impl Lower {
         match rule {
             Rule::state_decl => {
                 let unit = self.unit_expr(it.next().unwrap());
-                PipelineMember::State { name, unit, init: self.expr(it.next().unwrap()) }
+                let init = self.expr(it.next().unwrap());
+                let bounds = it.next().map(|b| {
+                    let mut ends = b.into_inner().filter(|x| !is_kw(x.as_rule()));
+                    let lo = self.expr(ends.next().unwrap());
+                    Box::new((lo, self.expr(ends.next().unwrap())))
+                });
+                PipelineMember::State { name, unit, init, bounds }
             }
             Rule::stage_decl => {
                 let module = self.ident(it.next().unwrap());
