@@ -194,6 +194,12 @@ pub struct Builder {
     /// inlined; and every model's own, to add while it is inlined.
     pub data: HashMap<String, Arc<crate::table::DataTable>>,
     pub model_data: Arc<HashMap<String, HashMap<String, Arc<crate::table::DataTable>>>>,
+    /// Every loaded model, for stages inside models, and the ids of the models being
+    /// inlined, innermost last (a model that uses itself is an error).
+    pub models: Arc<HashMap<String, Arc<ast::Model>>>,
+    pub(super) inlining: Vec<String>,
+    /// Module ids a `use` named that failed to load (already reported).
+    pub failed_uses: Arc<std::collections::HashSet<String>>,
     /// The functions being inlined, innermost last: a call of one of them is a recursion.
     pub(super) calls: Vec<String>,
     /// Calls inlined so far into this builder's code.
@@ -236,6 +242,9 @@ impl Builder {
             functions: HashMap::new(),
             data: HashMap::new(),
             model_data: Arc::new(HashMap::new()),
+            models: Arc::new(HashMap::new()),
+            inlining: Vec::new(),
+            failed_uses: Arc::new(std::collections::HashSet::new()),
             calls: Vec::new(),
             inlined: 0,
             departure_spans: std::collections::HashSet::new(),

@@ -58,6 +58,8 @@ pub struct Context<'w> {
     /// model's own.
     data: HashMap<String, Arc<crate::table::DataTable>>,
     model_data: Arc<HashMap<String, HashMap<String, Arc<crate::table::DataTable>>>>,
+    models: Arc<HashMap<String, Arc<ast::Model>>>,
+    failed_uses: Arc<HashSet<String>>,
     /// The missions that checked, in declaration order.
     pub missions: Vec<MissionData>,
     /// Mission name -> index in `missions`; `None` for one whose errors were reported.
@@ -78,6 +80,8 @@ impl<'w> Context<'w> {
             functions: world.functions.iter().map(|f| (f.item.name.name.clone(), Arc::new(f.item.clone()))).collect(),
             data: world.tables.iter().filter_map(|t| Some((t.item.decl.name.name.clone(), Arc::clone(t.item.data.as_ref()?)))).collect(),
             model_data: Arc::new(world.model_tables.clone()),
+            models: Arc::new(world.models.iter().map(|(k, m)| (k.clone(), Arc::new(m.item.clone()))).collect()),
+            failed_uses: Arc::new(world.uses.iter().filter(|u| !world.models.contains_key(*u)).cloned().collect()),
             missions: Vec::new(),
             mission_index: HashMap::new(),
             diags: Vec::new(),
@@ -131,6 +135,8 @@ impl<'w> Context<'w> {
         b.functions = self.functions.clone();
         b.data = self.data.clone();
         b.model_data = Arc::clone(&self.model_data);
+        b.models = Arc::clone(&self.models);
+        b.failed_uses = Arc::clone(&self.failed_uses);
         b
     }
 

@@ -69,6 +69,10 @@ pub fn inline(
     for member in &model.members {
         let name = match member {
             ModelMember::Function(_) | ModelMember::Table(_) => None,
+            ModelMember::Stage { name, module, bindings, span } => {
+                m.stage(name, module, bindings, *span);
+                None
+            }
             ModelMember::Input { name, unit, default } => m.input(name, unit, default.as_ref()).map(|v| (name, v)),
             ModelMember::Output { name, unit } => {
                 m.output(name, unit);
@@ -79,7 +83,7 @@ pub fn inline(
         };
         match (name, member) {
             (Some((name, v)), _) => m.define(name, v),
-            (None, ModelMember::Output { .. } | ModelMember::Function(_) | ModelMember::Table(_)) => {}
+            (None, ModelMember::Output { .. } | ModelMember::Function(_) | ModelMember::Table(_) | ModelMember::Stage { .. }) => {}
             // A definition that failed poisons its name, so its uses add no follow-on errors.
             (None, ModelMember::Input { name, .. } | ModelMember::Let { name, .. } | ModelMember::Assign { name, .. }) => {
                 m.ok = false;
@@ -94,6 +98,9 @@ pub fn inline(
     m.b.data = outer_data;
     m.ok.then_some(m.outputs)
 }
+
+/// How deep models may use one another (each stage is inlined).
+const MAX_MODEL_DEPTH: usize = 32;
 
 /// One model being inlined.
 struct Inliner<'a, 'm> {
@@ -157,6 +164,64 @@ impl<'a, 'm> Inliner<'a, 'm> {
                 });
                 self.ok = false;
             }
+        }
+    }
+
+    /// `stage NAME = MODULE { ... }` inside a model: the other model inlined with bindings
+    /// from this one's scope, its outputs readable as `NAME.output`. A model that uses
+    /// itself, directly or through others, is E0457.
+    fn stage(&mut self, name: &ast::Ident, module: &ast::Ident, bindings: &[(ast::Ident, Expr)], span: Span) {
+        let fail = |me: &mut Self| {
+            me.ok = false;
+            me.scope.poisoned.insert(name.name.clone());
+        };
+        let Some(sub) = self.b.models.get(&module.name).cloned() else {
+            if !self.b.failed_uses.contains(&module.name) {
+                self.b.error(
+                    Diagnostic::error("E0444", format!("model `{}` is not loaded", module.name))
+                        .at(module.span)
+                        .hint(format!("add `use {}` at the top of the file that defines `{}`", module.name, self.model.id.name)),
+                );
+            }
+            return fail(self);
+        };
+        let here = &self.model.id.name;
+        if sub.id.name == *here || self.b.inlining.contains(&sub.id.name) {
+            let chain: Vec<String> = self.b.inlining.iter().chain([here, &sub.id.name]).map(|m| format!("`{m}`")).collect();
+            self.b.error(
+                Diagnostic::error("E0457", format!("models use each other in a cycle: {}", chain.join(" -> ")))
+                    .at(module.span)
+                    .hint("models are inlined where they are used, so they cannot use themselves; pass the value in as an input"),
+            );
+            return fail(self);
+        }
+        if self.b.inlining.len() >= MAX_MODEL_DEPTH {
+            self.b.error(
+                Diagnostic::error("E0457", format!("models use each other more than {MAX_MODEL_DEPTH} deep at `{}`", sub.id.name))
+                    .at(module.span)
+                    .hint("each stage is inlined; a chain this deep is almost certainly a mistake"),
+            );
+            return fail(self);
+        }
+        if self.scope.locals.contains_key(&name.name) || self.scope.groups.contains_key(&name.name) {
+            self.b.error(Diagnostic::error("E0421", format!("`{}` is defined twice in model `{here}`", name.name)).at(name.span));
+            return fail(self);
+        }
+        let mut bound = Vec::new();
+        for (n, e) in bindings {
+            match self.b.expr(e, &self.scope) {
+                Some(v) => bound.push((n.clone(), v)),
+                None => return fail(self),
+            }
+        }
+        self.b.inlining.push(here.clone());
+        let outs = inline(self.b, &sub, &bound, span, &HashMap::new());
+        self.b.inlining.pop();
+        match outs {
+            Some(outs) => {
+                self.scope.groups.insert(name.name.clone(), outs);
+            }
+            None => fail(self),
         }
     }
 

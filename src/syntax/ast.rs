@@ -69,6 +69,13 @@ pub enum ModelMember {
     Function(Function),
     /// A data table local to the model.
     Table(TableDecl),
+    /// `stage rotor = rotor.bem_linear { ... }`: another model inlined into this one.
+    Stage {
+        name: Ident,
+        module: Ident,
+        bindings: Vec<(Ident, Expr)>,
+        span: Span,
+    },
     Input {
         name: Ident,
         unit: UnitExpr,

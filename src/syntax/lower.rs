@@ -251,8 +251,28 @@ impl Lower {
         Some(TableDecl { name, path, span })
     }
 
+    /// A stage's module and bindings (after its name).
+    fn stage_parts<'a>(&mut self, mut it: impl Iterator<Item = P<'a>>) -> (Ident, Vec<(Ident, Expr)>) {
+        let module = self.ident(it.next().unwrap());
+        let bindings = it
+            .map(|b| {
+                let mut bi = b.into_inner();
+                let n = self.ident(bi.next().unwrap());
+                (n, self.expr(bi.next().unwrap()))
+            })
+            .collect();
+        (module, bindings)
+    }
+
     fn model_member(&mut self, p: P) -> ModelMember {
         let rule = p.as_rule();
+        if rule == Rule::stage_decl {
+            let span = self.span(&p);
+            let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
+            let name = self.ident(it.next().unwrap());
+            let (module, bindings) = self.stage_parts(it);
+            return ModelMember::Stage { name, module, bindings, span };
+        }
         if rule == Rule::table_item {
             let span = self.span(&p);
             let it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
@@ -403,14 +423,7 @@ impl Lower {
                 PipelineMember::State { name, unit, init, bounds }
             }
             Rule::stage_decl => {
-                let module = self.ident(it.next().unwrap());
-                let bindings = it
-                    .map(|b| {
-                        let mut bi = b.into_inner();
-                        let n = self.ident(bi.next().unwrap());
-                        (n, self.expr(bi.next().unwrap()))
-                    })
-                    .collect();
+                let (module, bindings) = self.stage_parts(it);
                 PipelineMember::Stage { name, module, bindings, span }
             }
             Rule::let_decl => {
