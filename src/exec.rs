@@ -223,7 +223,8 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
     let is_state = |slot: u32| state_slots.contains(&slot);
     // A leg that ends on its event runs the step code once more than it takes: the slots
     // then hold that untaken step, so every output is read step by step instead.
-    let events = m.legs.iter().any(|l| l.event.is_some());
+    // So does a Runge-Kutta step, which runs the step code at three more points.
+    let events = p.rk4 || m.legs.iter().any(|l| l.event.is_some());
     let tracks: Vec<Track> = p
         .outputs
         .iter()
@@ -250,6 +251,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
     let rates: Vec<(usize, usize, bool)> =
         p.states.iter().filter_map(|s| s.rate.map(|r| (s.slot as usize, r as usize, s.negate))).collect();
     let mut incr = vec![0.0; rates.len()];
+    let mut rk4 = Rk4::new(rates.len());
     let rates_read_states = rates.iter().any(|&(_, r, _)| is_state(r as u32));
     let nout = p.outputs.len();
     let mut mission_acc = vec![Acc::EMPTY; nout];
@@ -294,7 +296,9 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
             // Euler: every rate is read before any state changes (a rate may be another
             // state's slot); when none is, the states update in place, without the
             // round trip through `incr` on the critical path.
-            if rates_read_states {
+            if p.rk4 {
+                rk4.step(p, &rates, &bounded, slots, h);
+            } else if rates_read_states {
                 for (k, &(_, r, neg)) in rates.iter().enumerate() {
                     incr[k] = if neg { -(slots[r] * h) } else { slots[r] * h };
                 }
@@ -397,7 +401,7 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
     let state_slots: std::collections::HashSet<u32> = p.states.iter().map(|s| s.slot).collect();
     let is_state = |slot: u32| state_slots.contains(&slot);
     // As in `run_design`: with event legs, `first` and `last` are read step by step.
-    let events = m.legs.iter().any(|l| l.event.is_some());
+    let events = p.rk4 || m.legs.iter().any(|l| l.event.is_some());
     let deferred = |o: &crate::check::OutputSpec| !events && !is_state(o.slot);
     let mut run = LaneRun::new(p, |o| o.state.is_none() && (!matches!(o.reduction, Reduction::Last | Reduction::First) || !deferred(o)));
     let nout = p.outputs.len();
@@ -498,6 +502,10 @@ impl<'p> LaneRun<'p> {
                 }
             }
         }
+        if self.p.rk4 {
+            self.rk4_lanes(slots, h, active);
+            return;
+        }
         for (k, &(_, r, neg)) in self.rates.iter().enumerate() {
             for (x, v) in self.incr[k].iter_mut().zip(slots[r]) {
                 *x = if neg { -(v * h) } else { v * h };
@@ -520,6 +528,36 @@ impl<'p> LaneRun<'p> {
             }
         }
         // A lane that has ended its leg keeps its (already bounded) state untouched anyway.
+        clamp_lanes(&self.bounded, slots);
+    }
+
+    /// A Runge-Kutta step in every active lane (the others keep their states): the step code
+    /// has run at the state (k1); it runs at three more points, as [`Rk4::step`] does.
+    fn rk4_lanes(&mut self, slots: &mut [Lane], h: f64, active: Option<&[bool; LANES]>) {
+        let (p, rates) = (self.p, &self.rates);
+        let atm = p.atmospheres.as_slice();
+        let rate = |slots: &[Lane], r: usize, neg: bool| -> Lane { std::array::from_fn(|l| if neg { -slots[r][l] } else { slots[r][l] }) };
+        let y0: Vec<Lane> = rates.iter().map(|&(s, _, _)| slots[s]).collect();
+        let mut k: [Vec<Lane>; 4] = std::array::from_fn(|_| Vec::with_capacity(rates.len()));
+        k[0] = rates.iter().map(|&(_, r, neg)| rate(slots, r, neg)).collect();
+        for stage in 1..4 {
+            let f = if stage == 3 { h } else { 0.5 * h };
+            for (j, &(s, _, _)) in rates.iter().enumerate() {
+                slots[s] = std::array::from_fn(|l| y0[j][l] + f * k[stage - 1][j][l]);
+            }
+            clamp_lanes(&self.bounded, slots);
+            p.lane_code[2].run_lanes(slots, atm);
+            k[stage] = rates.iter().map(|&(_, r, neg)| rate(slots, r, neg)).collect();
+        }
+        for (j, &(s, _, _)) in rates.iter().enumerate() {
+            slots[s] = std::array::from_fn(|l| {
+                if active.is_none_or(|a| a[l]) {
+                    rk4_combine(y0[j][l], h, [k[0][j][l], k[1][j][l], k[2][j][l], k[3][j][l]])
+                } else {
+                    y0[j][l]
+                }
+            });
+        }
         clamp_lanes(&self.bounded, slots);
     }
 
@@ -577,6 +615,50 @@ impl<'p> LaneRun<'p> {
         }
         for l in 0..LANES {
             used[l] += taken[l];
+        }
+    }
+}
+
+/// `y + h/6 (k1 + 2 k2 + 2 k3 + k4)`, in one order for every path (scalar, lanes, trace).
+#[inline(always)]
+pub fn rk4_combine(y: f64, h: f64, k: [f64; 4]) -> f64 {
+    y + h / 6.0 * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
+}
+
+/// Scratch for a Runge-Kutta step of a case's states.
+struct Rk4 {
+    y0: Vec<f64>,
+    k: [Vec<f64>; 4],
+}
+
+impl Rk4 {
+    fn new(n: usize) -> Rk4 {
+        Rk4 { y0: vec![0.0; n], k: std::array::from_fn(|_| vec![0.0; n]) }
+    }
+
+    /// One classical Runge-Kutta step: the step code has run at the state (k1); it runs at
+    /// y + h/2 k1, y + h/2 k2 and y + h k3 (each clamped to the states' bounds), and the
+    /// states move by h/6 (k1 + 2 k2 + 2 k3 + k4). Leg quantities are constant in a step.
+    fn step(&mut self, p: &Program, rates: &[(usize, usize, bool)], bounded: &[(usize, usize, usize)], slots: &mut [f64], h: f64) {
+        let atm = p.atmospheres.as_slice();
+        let rate = |slots: &[f64], r: usize, neg: bool| if neg { -slots[r] } else { slots[r] };
+        for (j, &(s, r, neg)) in rates.iter().enumerate() {
+            self.y0[j] = slots[s];
+            self.k[0][j] = rate(slots, r, neg);
+        }
+        for stage in 1..4 {
+            let f = if stage == 3 { h } else { 0.5 * h };
+            for (j, &(s, _, _)) in rates.iter().enumerate() {
+                slots[s] = self.y0[j] + f * self.k[stage - 1][j];
+            }
+            clamp_states(bounded, slots);
+            p.step_code.run(slots, atm);
+            for (j, &(_, r, neg)) in rates.iter().enumerate() {
+                self.k[stage][j] = rate(slots, r, neg);
+            }
+        }
+        for (j, &(s, _, _)) in rates.iter().enumerate() {
+            slots[s] = rk4_combine(self.y0[j], h, [self.k[0][j], self.k[1][j], self.k[2][j], self.k[3][j]]);
         }
     }
 }

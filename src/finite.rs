@@ -125,6 +125,39 @@ fn reduction_name(r: Reduction) -> &'static str {
     }
 }
 
+/// The states after a Runge-Kutta step from the current slots (where the step code has just
+/// run): the run's own arithmetic (`exec::rk4_combine`), the intermediate points evaluated
+/// without tracking origins. The slots hold the states' old values again afterwards.
+fn rk4_states(p: &Program, slots: &mut [f64], h: f64) -> Vec<f64> {
+    use crate::check::pipeline::StateSpec;
+    let atm = p.atmospheres.as_slice();
+    let rate = |slots: &[f64], s: &StateSpec| s.rate.map_or(0.0, |r| if s.negate { -slots[r as usize] } else { slots[r as usize] });
+    let clamp = |slots: &mut [f64]| {
+        for s in &p.states {
+            if let Some((lo, hi)) = s.bounds {
+                slots[s.slot as usize] = StateSpec::clamp(slots[s.slot as usize], slots[lo as usize], slots[hi as usize]);
+            }
+        }
+    };
+    let y0: Vec<f64> = p.states.iter().map(|s| slots[s.slot as usize]).collect();
+    let mut scratch = slots.to_vec();
+    let mut k: Vec<[f64; 4]> = p.states.iter().map(|s| [rate(slots, s), 0.0, 0.0, 0.0]).collect();
+    for stage in 1..4 {
+        let f = if stage == 3 { h } else { 0.5 * h };
+        for (si, s) in p.states.iter().enumerate() {
+            if s.rate.is_some() {
+                scratch[s.slot as usize] = y0[si] + f * k[si][stage - 1];
+            }
+        }
+        clamp(&mut scratch);
+        p.lane_code[2].run(&mut scratch, atm);
+        for (si, s) in p.states.iter().enumerate() {
+            k[si][stage] = rate(&scratch, s);
+        }
+    }
+    p.states.iter().enumerate().map(|(si, s)| if s.rate.is_some() { crate::exec::rk4_combine(y0[si], h, k[si]) } else { y0[si] }).collect()
+}
+
 /// The op that writes `slot`, if one does.
 fn writer(p: &Program, slot: u32) -> Option<At> {
     (0..3).find_map(|k| p.lane_code[k].ops().iter().position(|op| vm::writes(op, p.lane_code[k].tables()).contains(&slot)).map(|i| (k, i)))
@@ -211,12 +244,16 @@ fn trace(p: &Program, m: &crate::check::MissionData, dt: f64, output: usize) -> 
             if let Some(x) = found(&origin, &slots) {
                 return (x, when(Some(k)));
             }
+            let rk4 = if p.rk4 { Some(rk4_states(p, &mut slots, h)) } else { None };
             for (si, s) in p.states.iter().enumerate() {
                 incr[si] = s.rate.map_or(0.0, |r| if s.negate { -(slots[r as usize] * h) } else { slots[r as usize] * h });
             }
             for (si, s) in p.states.iter().enumerate() {
                 let (slot, old) = (s.slot as usize, slots[s.slot as usize]);
-                let mut new = old + incr[si];
+                let mut new = match &rk4 {
+                    Some(next) => next[si],
+                    None => old + incr[si],
+                };
                 if let Some((lo, hi)) = s.bounds {
                     new = crate::check::pipeline::StateSpec::clamp(new, slots[lo as usize], slots[hi as usize]);
                 }

@@ -261,6 +261,24 @@ fn lanes_with_solves_compute_the_scalar_bits() {
     assert!(failed > 0 && solved > 0, "the fixture should have both kinds of design: {failed} failed, {solved} solved");
 }
 
+/// Runge-Kutta in lanes: each lane's four stages give the scalar bits, bounded state included.
+#[test]
+fn lanes_with_runge_kutta_compute_the_scalar_bits() {
+    let p = plan("tests/fixtures/sweeps/rk4.rdaa", "s");
+    assert!(p.program.rk4);
+    let mut ev = rdaa::sweep::Evaluator::new(&p);
+    let mut clamped = 0;
+    for first in (0..20).step_by(8) {
+        for r in ev.eval_batch(first, (20 - first).min(8) as usize) {
+            let s = ev.eval(r.index);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&r.values), bits(&s.values), "point {}", r.index);
+            clamped += usize::from(r.values[3] == 0.0);
+        }
+    }
+    assert!(clamped > 0 && clamped < 20, "{clamped} of 20 designs empty their reserve: the bound must matter for some");
+}
+
 /// A sweep whose designs solve (some failing) writes the same bytes with 1 and 2 threads.
 #[test]
 fn sweeps_with_solves_do_not_depend_on_the_thread_count() {

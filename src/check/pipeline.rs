@@ -94,6 +94,9 @@ pub struct Program {
     pub requires: Vec<Requirement>,
     /// The bool slot of each `until` condition of the missions this program runs.
     pub events: Vec<EventSlot>,
+    /// Step the states by the classical Runge-Kutta method (`integrator rk4`) instead of
+    /// explicit Euler; set by the study or sweep that runs the program.
+    pub rk4: bool,
 }
 
 impl Program {
@@ -762,6 +765,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             names: self.b.names,
             requires: self.requires,
             events: self.events,
+            rk4: false,
         };
         (program, self.b.departures)
     }

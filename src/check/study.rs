@@ -91,7 +91,8 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<Study> {
                     graphs.push(g);
                 }
             }
-            if let Some(p) = c.program {
+            if let Some(mut p) = c.program {
+                p.rk4 = s.rk4;
                 programs.push(p);
                 for &mi in &mission_idx {
                     cases.push(Case {

@@ -162,7 +162,8 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<SweepPlan> {
     let runs_over: Vec<&MissionData> = missions.iter().collect();
     let compiled = pipeline::compile_for(cx, pipe, &geo, &names, &runs_over);
     cx.absorb(compiled.diags, compiled.departures);
-    let program = compiled.program?;
+    let mut program = compiled.program?;
+    program.rk4 = sw.rk4;
     let post_inputs: Vec<Option<u32>> = names
         .iter()
         .map(|n| match params.get(n).map(|v| v.op) {

@@ -259,6 +259,8 @@ pub struct Study {
     pub name: Ident,
     pub title: Option<Str>,
     pub step: Option<Expr>,
+    /// `integrator rk4 ...` (else Euler).
+    pub rk4: bool,
     pub runs: Vec<Run>,
     pub span: Span,
     pub requires: Vec<Require>,
@@ -417,6 +419,8 @@ pub struct Sweep {
     pub name: Ident,
     pub title: Option<Str>,
     pub step: Option<Expr>,
+    /// `integrator rk4 ...` (else Euler).
+    pub rk4: bool,
     pub pipeline: Option<Ident>,
     pub geometry: Option<Ident>,
     pub missions: Vec<Ident>,

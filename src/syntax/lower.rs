@@ -115,19 +115,20 @@ impl Lower {
             }
             Rule::study_item => {
                 let name = self.ident(it.next()?);
-                let (mut title, mut step, mut runs, mut requires) = (None, None, Vec::new(), Vec::new());
+                let (mut title, mut step, mut runs, mut requires, mut rk4) = (None, None, Vec::new(), Vec::new(), false);
                 for m in it {
                     match m.as_rule() {
                         Rule::string => title = Some(self.string(m)),
                         Rule::require_def => requires.push(self.require(m)),
                         Rule::integrator_def => {
+                            rk4 = m.clone().into_inner().any(|x| x.as_rule() == Rule::rk4_kw);
                             let e = m.into_inner().find(|x| x.as_rule() == Rule::expr)?;
                             step = Some(self.expr(e));
                         }
                         _ => runs.push(self.run(m)),
                     }
                 }
-                Item::Study(Study { name, title, step, runs, span, requires })
+                Item::Study(Study { name, title, step, runs, span, requires, rk4 })
             }
             Rule::sweep_item => Item::Sweep(Box::new(self.sweep(it, span)?)),
             _ => return None,
@@ -137,6 +138,7 @@ impl Lower {
     fn sweep<'a>(&mut self, mut it: impl Iterator<Item = P<'a>>, span: Span) -> Option<Sweep> {
         let name = self.ident(it.next()?);
         let mut sw = Sweep {
+            rk4: false,
             name,
             title: None,
             step: None,
@@ -156,7 +158,10 @@ impl Lower {
             let mspan = self.span(&m);
             match m.as_rule() {
                 Rule::string => sw.title = Some(self.string(m)),
-                Rule::integrator_def => sw.step = m.into_inner().find(|x| x.as_rule() == Rule::expr).map(|e| self.expr(e)),
+                Rule::integrator_def => {
+                    sw.rk4 = m.clone().into_inner().any(|x| x.as_rule() == Rule::rk4_kw);
+                    sw.step = m.into_inner().find(|x| x.as_rule() == Rule::expr).map(|e| self.expr(e));
+                }
                 Rule::sweep_run => {
                     let mut ids = m.into_inner().filter(|x| x.as_rule() == Rule::ident).map(|x| self.ident(x));
                     sw.pipeline = ids.next();
@@ -890,6 +895,7 @@ fn is_kw(r: Rule) -> bool {
             | study_kw
             | integrator_kw
             | euler_kw
+            | rk4_kw
             | step_kw
             | run_kw
             | on_kw
