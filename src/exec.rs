@@ -107,7 +107,8 @@ fn failed_site(p: &Program, slots: &[f64]) -> Option<(usize, f64, [f64; 2])> {
     p.fault_sites.iter().enumerate().find_map(|(i, s)| {
         let code = slots[s.status() as usize];
         let [a, b] = s.info();
-        (code != 0.0).then(|| (i, code, [slots[a as usize], slots[b as usize]]))
+        // A status is 0 (or NaN before its code list first runs) while all is well.
+        (code > 0.0).then(|| (i, code, [slots[a as usize], slots[b as usize]]))
     })
 }
 

@@ -407,6 +407,10 @@ impl Builder {
     // ------------------------------------------------------------ units
 
     pub fn unit(&mut self, u: &UnitExpr) -> Option<Unit> {
+        // `int`: a dimensionless whole number (checked where a value is bound to it).
+        if is_int(u) {
+            return Some(Unit::one());
+        }
         match unit_value(u) {
             Ok(v) => Some(v),
             Err(d) => {
@@ -926,6 +930,41 @@ impl Builder {
                 Some(self.bin(Bin::Min, m, hi, t))
             }
         }
+    }
+}
+
+/// Whether a declared type is `int` (a count: blades, rotors, cells).
+pub fn is_int(u: &UnitExpr) -> bool {
+    matches!(&u.kind, ast::UnitKind::Symbol(s) if s == "int")
+}
+
+impl Builder {
+    /// `v` bound to a declaration of type `int`: a whole number, checked now when constant
+    /// (E0366) and else at run time (E0486, a fault site whose status is `v != floor(v)`;
+    /// the value is then NaN).
+    pub fn whole(&mut self, v: Val, span: Span, name: &str) -> Option<Val> {
+        if v.ty.array_len().is_some() {
+            return self.map1(v, span, |b, x| b.whole(x, span, name));
+        }
+        let ty = Ty::Num(Dim::NONE);
+        if let Some(c) = v.const_value() {
+            if c.is_finite() && c.fract() == 0.0 {
+                return Some(v);
+            }
+            self.error(
+                Diagnostic::error("E0366", format!("`{name}` is an int, and this is {}", crate::numfmt::shortest(c)))
+                    .at(span)
+                    .hint("an int counts things (blades, rotors, cells): give a whole number"),
+            );
+            return None;
+        }
+        let f = self.un(Un::Floor, v, ty);
+        let not_whole = self.bin(Bin::Ne, v, f, Ty::Bool);
+        let (status, info) = (self.slot(not_whole), self.slot(v));
+        self.fault_sites.push(super::fault::FaultSite::Whole { span, name: name.to_string(), status, info });
+        // As a failed solve, the value is NaN from there on: never a silent number.
+        let nan = Val::constant(v.ty, f64::NAN);
+        Some(self.select(not_whole, nan, v, v.ty))
     }
 }
 

@@ -22,6 +22,13 @@ pub struct InterpSite {
 pub enum FaultSite {
     Solve(SolveSite),
     Interp(InterpSite),
+    /// A value bound to an `int` declaration: status 1 when it is not a whole number.
+    Whole {
+        span: Span,
+        name: String,
+        status: u32,
+        info: u32,
+    },
 }
 
 impl FaultSite {
@@ -29,12 +36,14 @@ impl FaultSite {
         match self {
             FaultSite::Solve(s) => s.status,
             FaultSite::Interp(s) => s.status,
+            FaultSite::Whole { status, .. } => *status,
         }
     }
     pub fn info(&self) -> [u32; 2] {
         match self {
             FaultSite::Solve(s) => s.info,
             FaultSite::Interp(s) => [s.info, s.info],
+            FaultSite::Whole { info, .. } => [*info, *info],
         }
     }
     /// The diagnostic for status `code` with the numbers `info`, `when` naming the case,
@@ -43,6 +52,11 @@ impl FaultSite {
         match self {
             FaultSite::Solve(s) => crate::solver::Failure::from_code(code, info[0], info[1]).map(|why| super::solve::failure(s, why, when)),
             FaultSite::Interp(s) => Some(outside_table(s, code, info[0], when)),
+            FaultSite::Whole { span, name, .. } => Some(
+                Diagnostic::error("E0486", format!("`{name}` is an int, and is {} {when}", shortest(info[0])))
+                    .at(*span)
+                    .hint("an int counts things (blades, rotors, cells): compute or sweep whole numbers"),
+            ),
         }
     }
 }

@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 
 use super::array::{fits_decl, retyped, show_decl};
-use super::expr::{arity, is_builtin, plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
+use super::expr::{arity, is_builtin, is_int, plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{self, Expr};
 use crate::units::Unit;
@@ -130,7 +130,8 @@ impl Builder {
                 );
                 return None;
             }
-            body_scope.locals.insert(pname.name.clone(), retyped(*v, u.dim));
+            let v = if is_int(unit) { self.whole(*v, a.span, &pname.name)? } else { *v };
+            body_scope.locals.insert(pname.name.clone(), retyped(v, u.dim));
         }
         self.body(f, &body_scope)
     }

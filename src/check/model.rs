@@ -4,7 +4,7 @@
 use std::collections::{HashMap, HashSet};
 
 use crate::check::array::{fits_decl, retyped, show_decl};
-use crate::check::expr::{plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
+use crate::check::expr::{is_int, plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{self, Expr, ModelMember};
 use crate::units::Dim;
@@ -28,6 +28,7 @@ pub fn declared_let(b: &mut Builder, name: &ast::Ident, unit: Option<&ast::UnitE
         );
         return None;
     }
+    let v = if crate::check::expr::is_int(u) { b.whole(v, value.span, &name.name)? } else { v };
     Some(retyped(v, un.dim))
 }
 
@@ -257,10 +258,15 @@ impl<'a, 'm> Inliner<'a, 'm> {
                     );
                     return None;
                 }
-                Some(retyped(*v, u.dim))
+                let v = if is_int(unit) { b.whole(*v, n.span, &name.name)? } else { *v };
+                Some(retyped(v, u.dim))
             }
             (None, Some(_)) if self.varied.contains_key(&name.name) => {
-                Some(Val { ty: Ty::Num(u.dim), var: Var::Design, op: Operand::Slot(self.varied[&name.name]) })
+                let v = Val { ty: Ty::Num(u.dim), var: Var::Design, op: Operand::Slot(self.varied[&name.name]) };
+                if is_int(unit) {
+                    return b.whole(v, name.span, &name.name);
+                }
+                Some(v)
             }
             (None, Some(def)) => {
                 let v = b.expr(def, &Scope { what: "model", ..Scope::default() })?;
@@ -280,6 +286,7 @@ impl<'a, 'm> Inliner<'a, 'm> {
                     );
                     return None;
                 }
+                let v = if is_int(unit) { b.whole(v, def.span, &name.name)? } else { v };
                 Some(retyped(v, u.dim))
             }
             (None, None) => {

@@ -717,6 +717,12 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         for e in &self.events {
             *outside.entry(e.slot).or_default() += 1;
         }
+        // Fault sites' status slots are read by the step loop: a fused comparison must keep them.
+        for site in &self.b.fault_sites {
+            for slot in [site.status()].into_iter().chain(site.info()) {
+                *outside.entry(slot).or_default() += 1;
+            }
+        }
         for (s, _, _) in &self.states {
             *outside.entry(s.init).or_default() += 1;
             if let Some((lo, hi)) = s.bounds {
