@@ -32,6 +32,53 @@ pub fn declared_let(b: &mut Builder, name: &ast::Ident, unit: Option<&ast::UnitE
     Some(retyped(v, un.dim))
 }
 
+/// The bindings of a stage of N copies as each copy sees them: a `share` binding is the
+/// total divided by N, an `each` binding the value itself; a binding without a mark is E0458,
+/// since only the user knows whether a drag area is the vehicle's or a rotor's.
+pub fn share_among(b: &mut Builder, group: Option<&ast::StageGroup>, bound: Vec<(ast::Ident, Val)>) -> Option<Vec<(ast::Ident, Val)>> {
+    let Some(g) = group else { return Some(bound) };
+    let n = Val::constant(Ty::Num(Dim::NONE), g.count as f64);
+    let mut out = Vec::with_capacity(bound.len());
+    for ((name, v), mark) in bound.into_iter().zip(&g.marks) {
+        let v = match mark {
+            Some((ast::Mark::Each, _)) => v,
+            Some((ast::Mark::Share, _)) => {
+                if v.ty == Ty::Bool {
+                    b.error(Diagnostic::error("E0458", format!("`share {}` divides a quantity, not a condition", name.name)).at(name.span));
+                    return None;
+                }
+                if v.ty.array_len().is_some() {
+                    b.map1(v, name.span, |b, x| Some(b.bin(crate::vm::Bin::Div, x, n, x.ty)))?
+                } else {
+                    b.bin(crate::vm::Bin::Div, v, n, v.ty)
+                }
+            }
+            None => {
+                b.error(
+                    Diagnostic::error("E0458", format!("say whether `{}` is each copy's or the vehicle's, shared among the {}", name.name, g.count))
+                        .at(name.span)
+                        .note(g.span, format!("{} copies", g.count))
+                        .hint(format!(
+                            "write `each {0} = ...` for a value every copy has (a density, a speed), or `share {0} = ...` for a vehicle total divided among them (a weight, a drag area)",
+                            name.name
+                        )),
+                );
+                return None;
+            }
+        };
+        out.push((name, v));
+    }
+    Some(out)
+}
+
+/// A stage's outputs, with `count` (the number of copies) for a stage of several.
+pub fn with_count(mut outs: HashMap<String, Val>, group: Option<&ast::StageGroup>) -> HashMap<String, Val> {
+    if let Some(g) = group {
+        outs.entry("count".to_string()).or_insert(Val::constant(Ty::Num(Dim::NONE), g.count as f64));
+    }
+    outs
+}
+
 /// Inlines a model module: binds inputs, compiles its definitions, returns its outputs. An
 /// unbound input with a default that `varied` names is an input slot set per design point
 /// instead (a swept model parameter).
@@ -70,8 +117,8 @@ pub fn inline(
     for member in &model.members {
         let name = match member {
             ModelMember::Function(_) | ModelMember::Table(_) => None,
-            ModelMember::Stage { name, module, bindings, span } => {
-                m.stage(name, module, bindings, *span);
+            ModelMember::Stage { name, module, bindings, span, group } => {
+                m.stage(name, module, bindings, *span, group.as_ref());
                 None
             }
             ModelMember::Input { name, unit, default } => m.input(name, unit, default.as_ref()).map(|v| (name, v)),
@@ -171,7 +218,14 @@ impl<'a, 'm> Inliner<'a, 'm> {
     /// `stage NAME = MODULE { ... }` inside a model: the other model inlined with bindings
     /// from this one's scope, its outputs readable as `NAME.output`. A model that uses
     /// itself, directly or through others, is E0457.
-    fn stage(&mut self, name: &ast::Ident, module: &ast::Ident, bindings: &[(ast::Ident, Expr)], span: Span) {
+    fn stage(
+        &mut self,
+        name: &ast::Ident,
+        module: &ast::Ident,
+        bindings: &[(ast::Ident, Expr)],
+        span: Span,
+        group: Option<&ast::StageGroup>,
+    ) {
         let fail = |me: &mut Self| {
             me.ok = false;
             me.scope.poisoned.insert(name.name.clone());
@@ -215,12 +269,13 @@ impl<'a, 'm> Inliner<'a, 'm> {
                 None => return fail(self),
             }
         }
+        let Some(bound) = share_among(self.b, group, bound) else { return fail(self) };
         self.b.inlining.push(here.clone());
         let outs = inline(self.b, &sub, &bound, span, &HashMap::new());
         self.b.inlining.pop();
         match outs {
             Some(outs) => {
-                self.scope.groups.insert(name.name.clone(), outs);
+                self.scope.groups.insert(name.name.clone(), with_count(outs, group));
             }
             None => fail(self),
         }

@@ -473,7 +473,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             // Poisoned until defined: a failed stage or let adds no follow-on errors.
             self.scope.poisoned.insert(nodes[i].name.clone());
             match members[i] {
-                PipelineMember::Stage { name, module, bindings, span } => self.stage(name, module, bindings, *span),
+                PipelineMember::Stage { name, module, bindings, span, group } => self.stage(name, module, bindings, *span, group.as_ref()),
                 PipelineMember::Let { name, unit, value } => {
                     let b = &mut self.b;
                     let Some(v) = b.expr(value, &self.scope).and_then(|v| model::declared_let(b, name, unit.as_ref(), value, v)) else {
@@ -488,7 +488,14 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         }
     }
 
-    fn stage(&mut self, name: &ast::Ident, module: &ast::Ident, bindings: &[(ast::Ident, Expr)], span: Span) {
+    fn stage(
+        &mut self,
+        name: &ast::Ident,
+        module: &ast::Ident,
+        bindings: &[(ast::Ident, Expr)],
+        span: Span,
+        group: Option<&ast::StageGroup>,
+    ) {
         let Some(model) = self.cx.world.models.get(&module.name) else {
             // A module that failed to load was reported by the loader; one never named by a
             // `use` needs one.
@@ -514,13 +521,14 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         if !bind_ok {
             return;
         }
+        let Some(bound) = model::share_among(&mut self.b, group, bound) else { return };
         let varied = self.stage_inputs.get(&name.name).cloned().unwrap_or_default();
         if let Some(outs) = model::inline(&mut self.b, &model.item, &bound, span, &varied) {
             for (k, v) in &outs {
                 self.b.name_slot(*v, &format!("{}.{k}", name.name));
             }
             self.scope.poisoned.remove(&name.name);
-            self.scope.groups.insert(name.name.clone(), outs);
+            self.scope.groups.insert(name.name.clone(), model::with_count(outs, group));
         }
     }
 

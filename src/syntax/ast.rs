@@ -55,6 +55,23 @@ pub struct Function {
     pub span: Span,
 }
 
+/// The copies of a stage like `stage rotors = 4 x MODULE { ... }` and its bindings' marks.
+#[derive(Clone, Debug)]
+pub struct StageGroup {
+    pub count: u32,
+    pub span: Span,
+    pub marks: Vec<Option<(Mark, Span)>>,
+}
+
+/// How a binding of a stage of several copies reaches each copy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mark {
+    /// The same value for each copy (`each rho = ...`).
+    Each,
+    /// A vehicle total shared among the copies (`share thrust = W`: each gets W / N).
+    Share,
+}
+
 /// `table NAME = "path.csv"`.
 #[derive(Clone, Debug)]
 pub struct TableDecl {
@@ -75,6 +92,9 @@ pub enum ModelMember {
         module: Ident,
         bindings: Vec<(Ident, Expr)>,
         span: Span,
+        /// `N x MODULE`: N identical copies, and each binding's mark (aligned with
+        /// `bindings`).
+        group: Option<StageGroup>,
     },
     Input {
         name: Ident,
@@ -226,6 +246,9 @@ pub enum PipelineMember {
         module: Ident,
         bindings: Vec<(Ident, Expr)>,
         span: Span,
+        /// `N x MODULE`: N identical copies, and each binding's mark (aligned with
+        /// `bindings`).
+        group: Option<StageGroup>,
     },
     Let {
         name: Ident,

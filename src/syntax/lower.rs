@@ -257,16 +257,57 @@ impl Lower {
     }
 
     /// A stage's module and bindings (after its name).
-    fn stage_parts<'a>(&mut self, mut it: impl Iterator<Item = P<'a>>) -> (Ident, Vec<(Ident, Expr)>) {
+    fn stage_parts<'a>(&mut self, it: impl Iterator<Item = P<'a>>) -> (Ident, Vec<(Ident, Expr)>, Option<StageGroup>) {
+        let mut it = it.peekable();
+        let mut group = None;
+        if it.peek().is_some_and(|x| x.as_rule() == Rule::stage_count) {
+            let c = it.next().unwrap();
+            let span = self.span(&c);
+            let digits = c.into_inner().find(|x| x.as_rule() == Rule::count_digits).map(|d| d.as_str().to_string()).unwrap_or_default();
+            let count = match digits.parse::<u32>() {
+                Ok(n) if (1..=10_000).contains(&n) => n,
+                _ => {
+                    self.errors.push(
+                        Diagnostic::error("E0106", format!("a stage's count `{}` is not a whole number from 1 to 10000", shorten(&digits)))
+                            .at(span),
+                    );
+                    1
+                }
+            };
+            group = Some(StageGroup { count, span, marks: Vec::new() });
+        }
         let module = self.ident(it.next().unwrap());
+        let mut marks = Vec::new();
         let bindings = it
             .map(|b| {
-                let mut bi = b.into_inner();
+                let mut bi = b.into_inner().peekable();
+                let mark = if bi.peek().is_some_and(|x| x.as_rule() == Rule::binding_mark) {
+                    let m = bi.next().unwrap();
+                    let span = self.span(&m);
+                    let kind = if m.into_inner().next().is_some_and(|k| k.as_rule() == Rule::share_kw) { Mark::Share } else { Mark::Each };
+                    Some((kind, span))
+                } else {
+                    None
+                };
+                marks.push(mark);
                 let n = self.ident(bi.next().unwrap());
                 (n, self.expr(bi.next().unwrap()))
             })
             .collect();
-        (module, bindings)
+        match group.as_mut() {
+            Some(g) => g.marks = marks,
+            None => {
+                // Marks belong to stages of several copies only.
+                if let Some((_, span)) = marks.into_iter().flatten().next() {
+                    self.errors.push(
+                        Diagnostic::error("E0106", "`each` and `share` mark the bindings of a stage of several copies")
+                            .at(span)
+                            .hint("write `stage rotors = 4 x MODULE { share thrust = W, each rho = ... }`, or drop the mark"),
+                    );
+                }
+            }
+        }
+        (module, bindings, group)
     }
 
     fn model_member(&mut self, p: P) -> ModelMember {
@@ -275,8 +316,8 @@ impl Lower {
             let span = self.span(&p);
             let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
             let name = self.ident(it.next().unwrap());
-            let (module, bindings) = self.stage_parts(it);
-            return ModelMember::Stage { name, module, bindings, span };
+            let (module, bindings, group) = self.stage_parts(it);
+            return ModelMember::Stage { name, module, bindings, span, group };
         }
         if rule == Rule::table_item {
             let span = self.span(&p);
@@ -428,8 +469,8 @@ impl Lower {
                 PipelineMember::State { name, unit, init, bounds }
             }
             Rule::stage_decl => {
-                let (module, bindings) = self.stage_parts(it);
-                PipelineMember::Stage { name, module, bindings, span }
+                let (module, bindings, group) = self.stage_parts(it);
+                PipelineMember::Stage { name, module, bindings, span, group }
             }
             Rule::let_decl => {
                 let (unit, value) = self.opt_unit_then_expr(it);
@@ -896,6 +937,8 @@ fn is_kw(r: Rule) -> bool {
             | integrator_kw
             | euler_kw
             | rk4_kw
+            | each_kw
+            | share_kw
             | step_kw
             | run_kw
             | on_kw
