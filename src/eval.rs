@@ -40,6 +40,9 @@ struct Input {
     unit: Unit,
     unit_text: String,
     has_default: bool,
+    /// Declared as an array (`m[]`, `m[3]`): `rdaa eval` gives each input one number, so
+    /// such an input can only keep its default (E0390 when it is given or has none).
+    array: bool,
 }
 
 /// A declared output of the module: the unit its values are shown in.
@@ -226,16 +229,23 @@ fn declarations(module: &mut Module) -> Result<(), Error> {
         match m {
             ModelMember::Input { name, unit, default } => {
                 let Some(u) = b.unit(unit) else { continue };
+                if unit.shape.is_some() && default.is_none() {
+                    b.diags.push(array_input_without_default(name, &declared(&text(unit.span), unit)));
+                }
                 inputs.push(Input {
                     name: name.name.clone(),
                     span: name.span,
                     unit: u,
-                    unit_text: text(unit.span),
+                    unit_text: declared(&text(unit.span), unit),
                     has_default: default.is_some(),
+                    array: unit.shape.is_some(),
                 });
             }
             ModelMember::Output { name, unit } => {
                 let Some(u) = b.unit(unit) else { continue };
+                if unit.shape.is_some() {
+                    b.diags.push(array_output(name, &declared(&text(unit.span), unit)));
+                }
                 outputs.push(Output { name: name.name.clone(), unit: u, unit_text: text(unit.span) });
             }
             _ => {}
@@ -247,6 +257,34 @@ fn declarations(module: &mut Module) -> Result<(), Error> {
     module.inputs = inputs;
     module.outputs = outputs;
     Ok(())
+}
+
+/// A declared unit as written, with its array shape (`m[3]`, `m[]`), which the unit's
+/// span leaves out.
+fn declared(unit_text: &str, unit: &ast::UnitExpr) -> String {
+    match unit.shape {
+        None => unit_text.to_string(),
+        Some(None) => format!("{unit_text}[]"),
+        Some(Some(n)) => format!("{unit_text}[{n}]"),
+    }
+}
+
+/// E0390: an array output, which `rdaa eval` cannot print as one number (compiled, it would
+/// be a silent NaN).
+fn array_output(name: &ast::Ident, unit_text: &str) -> Diagnostic {
+    Diagnostic::error("E0390", format!("`rdaa eval` prints one number per output, but output `{}` is an array", name.name))
+        .at(name.span)
+        .label(format!("declared as {unit_text}"))
+        .hint("run the model as a stage of a study and reduce the array there (`output T = last(sum(stage.x)) [N]`)")
+}
+
+/// E0390: an array input without a default: `rdaa eval` gives inputs one number each, so
+/// nothing could give it a value.
+fn array_input_without_default(name: &ast::Ident, unit_text: &str) -> Diagnostic {
+    Diagnostic::error("E0390", format!("`rdaa eval` gives each input one number, but input `{}` is an array", name.name))
+        .at(name.span)
+        .label(format!("declared as {unit_text}, without a default"))
+        .hint("run the model as a stage of a study, which can bind an array (`r = linspace(0.1 m, 1 m, 11)`)")
 }
 
 fn compile(module: &Module, names: &[&str]) -> Result<ModelFn, Error> {
@@ -281,8 +319,9 @@ fn assignments(world: &mut World, inputs: &[Input], args: &[String], diags: &mut
         let fid = world.sources.add(format!("argument {}", i + 1), None, arg.clone());
         let lead = name.len() - name.trim_start().len();
         let name_span = Span::new(fid, lead, lead + trimmed.len());
-        let Some(input) = inputs.iter().find(|x| x.name == trimmed) else {
-            // Reported with the other names once all are known (check_names).
+        let Some(input) = inputs.iter().find(|x| x.name == trimmed && !x.array) else {
+            // Reported with the other names once all are known (check_names), as is a
+            // value for an array input (E0390).
             out.push(Given { name: trimmed.to_string(), name_span, si: f64::NAN });
             continue;
         };
@@ -345,6 +384,14 @@ fn check_names(module: &Module, names: &[(&str, Span)], diags: &mut Vec<Diagnost
             diags.push(
                 Diagnostic::error("E0742", format!("model `{model}` has no input `{name}`")).at(*span).label("not an input").hint(hint),
             );
+        } else if let Some(input) = module.inputs.iter().find(|i| i.name == *name && i.array) {
+            diags.push(
+                Diagnostic::error("E0390", format!("`rdaa eval` gives each input one number, but input `{name}` is an array"))
+                    .at(*span)
+                    .label("one number cannot be given here")
+                    .note(input.span, format!("declared as {}", input.unit_text))
+                    .hint("leave it out to use its default, or run the model as a stage of a study, which can bind an array"),
+            );
         } else if let Some((_, first)) = names[..k].iter().find(|(n, _)| n == name) {
             diags.push(
                 Diagnostic::error("E0743", format!("input `{name}` is given twice"))
@@ -355,7 +402,8 @@ fn check_names(module: &Module, names: &[(&str, Span)], diags: &mut Vec<Diagnost
             );
         }
     }
-    for input in module.inputs.iter().filter(|i| !i.has_default) {
+    // An array input without a default is E0390, reported with the declarations.
+    for input in module.inputs.iter().filter(|i| !i.has_default && !i.array) {
         if !names.iter().any(|(n, _)| *n == input.name) {
             diags.push(
                 Diagnostic::error("E0744", format!("input `{}` of `{model}` has no default and is not given", input.name))

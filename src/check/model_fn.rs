@@ -54,6 +54,10 @@ impl ModelFn {
                 outputs.push((name.name.clone(), b.slot(v)));
             }
         }
+        // `slot` of an array output reports E0361 and gives a NaN slot: never a silent NaN.
+        if !b.diags.is_empty() {
+            return Err(b.diags);
+        }
         let [design, leg, step] = std::mem::take(&mut b.code);
         debug_assert!(leg.is_empty() && step.is_empty());
         Ok(ModelFn {

@@ -189,7 +189,7 @@ fn column(fid: FileId, cell: &str, a: usize, b: usize, inputs: &[Input], diags: 
     let unit = bld.unit(&u);
     diags.append(&mut bld.diags);
     let Some(unit) = unit else { return Some(col) };
-    if let Some(input) = inputs.iter().find(|i| i.name == name) {
+    if let Some(input) = inputs.iter().find(|i| i.name == name && !i.array) {
         if unit.dim != input.unit.dim {
             diags.push(
                 Diagnostic::error("E0749", format!("column `{name}` is in {}, but input `{name}` is {}", unit.dim, input.unit.dim))
