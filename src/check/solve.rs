@@ -45,6 +45,8 @@ impl Builder {
             );
             return None;
         }
+        // The fault sites of solves and interpolations nested in this equation start here.
+        let nested_sites = self.fault_sites.len();
         self.frames.push(Frame::default());
         let level = self.frames.len() as u8;
         let unknown = self.input_slot(&s.var.name, Var::Inner(level));
@@ -97,7 +99,7 @@ impl Builder {
         };
         let ty = Ty::Num(dim);
         if var == Var::Const {
-            return self.fold_solve(sv, ty, s, span, residual_dim);
+            return self.fold_solve(sv, ty, s, span, residual_dim, nested_sites);
         }
         let dst = self.temp(var);
         let status = self.temp(var);
@@ -228,7 +230,7 @@ impl Builder {
     }
 
     /// A solve whose inputs are all constants, run now.
-    fn fold_solve(&mut self, sv: vm::Solve, ty: Ty, s: &ast::Solve, span: Span, residual_dim: Dim) -> Option<Val> {
+    fn fold_solve(&mut self, sv: vm::Solve, ty: Ty, s: &ast::Solve, span: Span, residual_dim: Dim, nested_sites: usize) -> Option<Val> {
         let mut sv = sv;
         // Scratch slots for the status: never part of the program.
         sv.status = self.temp(Var::Design);
@@ -237,6 +239,10 @@ impl Builder {
         match vm::solve_once(&sv, &self.tables, &mut slots, &self.atmospheres) {
             Ok(v) => Some(Val::constant(ty, v)),
             Err(why) => {
+                if let Some(d) = self.nested_failure(&slots, nested_sites) {
+                    self.error(d);
+                    return None;
+                }
                 let site = SolveSite {
                     span,
                     unknown: s.var.name.clone(),
@@ -250,6 +256,21 @@ impl Builder {
                 None
             }
         }
+    }
+
+    /// The failure of a solve or interpolation nested in a folded solve's equation, at the
+    /// last point the outer solve evaluated: the cause of the NaN that made the outer one
+    /// fail, reported as a run reports it (innermost first) rather than as the outer
+    /// equation being "not finite".
+    fn nested_failure(&self, slots: &[f64], nested_sites: usize) -> Option<Diagnostic> {
+        self.fault_sites[nested_sites..].iter().find_map(|site| {
+            let [a, b] = site.info().map(|i| slots.get(i as usize).copied().unwrap_or(f64::NAN));
+            let code = slots.get(site.status() as usize).copied().unwrap_or(0.0);
+            if code == 0.0 {
+                return None;
+            }
+            site.diagnostic(code, [a, b], "for every case (its inputs are constants)")
+        })
     }
 
     /// d(residual)/d(unknown), by forward differentiation of the frame's ops in order,
