@@ -613,9 +613,10 @@ impl Builder {
                 }
                 let mut d =
                     Diagnostic::error("E0311", format!("`{}` has no `{}`", first.name, parts[1].name)).at(parts[1].span).label("not found");
-                d = match closest(&parts[1].name, g.keys()) {
+                let names = crate::check::mission::group_names(&first.name, g.keys());
+                d = match closest(&parts[1].name, names.iter()) {
                     Some(s) => d.hint(format!("did you mean `{}.{s}`?", first.name)),
-                    None => d.hint(format!("`{}` has: {}", first.name, sorted_keys(g))),
+                    None => d.hint(format!("`{}` has: {}", first.name, names.join(", "))),
                 };
                 self.error(d);
                 return None;

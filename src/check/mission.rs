@@ -33,6 +33,23 @@ pub const WIND_FIELDS: &[(&str, [i32; 3], &str)] = &[
     ("headwind", [1, 0, -1], "wind component against the track (the wind speed when not moving horizontally)"),
 ];
 
+/// The names of a group of qualified names, sorted, for a hint. `leg` also lists its wind
+/// quantities, which a pipeline binds only when its text names one
+/// (`pipeline::bind_wind_fields`): a misspelt `leg.headwnd` names none, yet `leg.headwind`
+/// is what the user should be told about.
+pub fn group_names<'a>(group: &str, keys: impl Iterator<Item = &'a String>) -> Vec<String> {
+    let mut k: Vec<String> = keys.cloned().collect();
+    if group == "leg" {
+        for (n, _, _) in WIND_FIELDS {
+            if !k.iter().any(|x| x == n) {
+                k.push(n.to_string());
+            }
+        }
+    }
+    k.sort();
+    k
+}
+
 /// How a leg with `until` ends: the condition, compiled per pipeline (`check::event`).
 #[derive(Clone, Debug)]
 pub struct LegEvent {
