@@ -653,6 +653,11 @@ fn model_parameter_dim(cx: &Context, pipe: &ast::Pipeline, stage: &str, input: &
                 if default.is_none() {
                     return Err(format!("input `{input}` of `{}` has no default", module.name));
                 }
+                if unit.shape.is_some() {
+                    // Levels are single numbers: as a binding of the array input, one would
+                    // fail inside the model ("`sum` needs an array"), far from this `vary`.
+                    return Err(format!("input `{input}` of `{}` is an array; a sweep varies single numbers", module.name));
+                }
                 return crate::unit_expr::unit_value(unit).map(|u| u.dim).map_err(|d| d.message);
             }
         }
