@@ -551,6 +551,17 @@ fn cmd_graph(g: &Global, file: &Path, which: Option<&str>) -> Result<(), Error> 
     say(&s)
 }
 
+/// A declared unit as written, with its array shape (`m[]`, `N/m[11]`): the unit's span
+/// leaves the shape out, and `rdaa models` must not list an array input as one number.
+fn declared_unit(world: &crate::loader::World, unit: &crate::syntax::ast::UnitExpr) -> String {
+    let text = world.sources.text(unit.span);
+    match unit.shape {
+        None => text.to_string(),
+        Some(None) => format!("{text}[]"),
+        Some(Some(n)) => format!("{text}[{n}]"),
+    }
+}
+
 /// Lists the search path and every module on it. All modules load into one world (each
 /// file once, however long a chain of `use`s) and are checked as `rdaa check` would; a
 /// module with errors is marked, its diagnostics go to stderr and the exit code is 1.
@@ -590,10 +601,10 @@ fn cmd_models(g: &Global, prefix: Option<&str>) -> Result<(), Error> {
             match mem {
                 crate::syntax::ast::ModelMember::Input { name, unit, default } => {
                     let d = default.as_ref().map(|e| format!(" = {}", world.sources.text(e.span))).unwrap_or_default();
-                    out.push_str(&format!("  in  {}: {}{d}\n", name.name, world.sources.text(unit.span)));
+                    out.push_str(&format!("  in  {}: {}{d}\n", name.name, declared_unit(&world, unit)));
                 }
                 crate::syntax::ast::ModelMember::Output { name, unit } => {
-                    out.push_str(&format!("  out {}: {}\n", name.name, world.sources.text(unit.span)));
+                    out.push_str(&format!("  out {}: {}\n", name.name, declared_unit(&world, unit)));
                 }
                 _ => {}
             }

@@ -144,6 +144,17 @@ study s {{
 }
 
 #[test]
+fn models_lists_array_inputs_and_outputs_with_their_shape() {
+    // rotor.bem_linear takes its stations as arrays (`in r: m[]`) and gives per-station
+    // loads (`out Np: N/m[]`); the listing used to drop the `[]` and show one number.
+    let o = rdaa(&["models", "rotor.bem_linear"]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(t.contains("  in  r: m[]\n") && t.contains("  out Np: N/m[]\n"), "{t}");
+    assert!(t.contains("  in  blades: 1\n") && t.contains("  out thrust: N\n"), "{t}");
+}
+
+#[test]
 fn a_failed_run_keeps_the_previous_results() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
