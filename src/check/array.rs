@@ -286,7 +286,11 @@ impl Builder {
                 self.error(
                     Diagnostic::error("E0364", format!("the length of `{name}` must be a whole constant from {least} to {MAX_ARRAY_LEN}"))
                         .at(arg.span)
-                        .label(format!("this is {} {}", nv.var.name(), nv.ty.show())),
+                        .label(match nv.const_value() {
+                            // The value, not the type: "this is constant 1" read as the length 1.
+                            Some(k) if fits(&nv.ty, &Dim::NONE) => format!("this is {k}"),
+                            _ => format!("this is {} {}", nv.var.name(), nv.ty.show()),
+                        }),
                 );
                 None
             }

@@ -186,7 +186,10 @@ impl Builder {
                 self.error(
                     Diagnostic::error("E0352", "`maxiter` must be a whole number of iterations, 1 to 100000, known when checked")
                         .at(m.span)
-                        .label(format!("this is {} {}", v.var.name(), show_ty(&v.ty))),
+                        .label(match v.const_value() {
+                            Some(c) if fits(&v.ty, &Dim::NONE) => format!("this is {c}"),
+                            _ => format!("this is {} {}", v.var.name(), show_ty(&v.ty)),
+                        }),
                 );
                 None
             }
