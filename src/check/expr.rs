@@ -215,6 +215,9 @@ pub struct Builder {
     /// Where each solve and interpolation that runs (was not folded) is, for run-time
     /// failures.
     pub fault_sites: Vec<super::fault::FaultSite>,
+    /// Stages inside models inlined so far into this builder's code (capped, E0457: a model
+    /// that uses another twice, many levels deep, grows exponentially).
+    pub(super) stages_inlined: usize,
 }
 
 impl Default for Builder {
@@ -252,6 +255,7 @@ impl Builder {
             frames: Vec::new(),
             arrays: Vec::new(),
             fault_sites: Vec::new(),
+            stages_inlined: 0,
         }
     }
 

@@ -101,6 +101,9 @@ pub fn inline(
 
 /// How deep models may use one another (each stage is inlined).
 const MAX_MODEL_DEPTH: usize = 32;
+/// How many stages inside models one program may inline (as functions' calls are capped):
+/// a model that uses another twice, 20 levels deep, would otherwise inline a million.
+const MAX_INLINED_STAGES: usize = 10_000;
 
 /// One model being inlined.
 struct Inliner<'a, 'm> {
@@ -201,6 +204,19 @@ impl<'a, 'm> Inliner<'a, 'm> {
                     .at(module.span)
                     .hint("each stage is inlined; a chain this deep is almost certainly a mistake"),
             );
+            return fail(self);
+        }
+        self.b.stages_inlined += 1;
+        if self.b.stages_inlined > MAX_INLINED_STAGES {
+            // Once: every stage still to come fails too, and would repeat it.
+            if self.b.stages_inlined == MAX_INLINED_STAGES + 1 {
+                self.b.error(
+                    Diagnostic::error("E0457", format!("the models used here expand to more than {MAX_INLINED_STAGES} inlined stages"))
+                        .at(module.span)
+                        .note(sub.id.span, format!("`{}` is defined here", sub.id.name))
+                        .hint("each stage is inlined: a model that uses another several times, many levels deep, grows exponentially"),
+                );
+            }
             return fail(self);
         }
         if self.scope.locals.contains_key(&name.name) || self.scope.groups.contains_key(&name.name) {
