@@ -70,7 +70,7 @@ impl Builder {
             .map(|(_, v)| *v)
             .collect();
         if mapped.is_empty() {
-            return self.bind_and_inline(f, &units, &vals, args);
+            return self.bind_and_inline(f, &units, &vals, args, span);
         }
         let n = self.common_length(&mapped, span)?;
         let columns: Vec<Vec<Val>> = units
@@ -89,7 +89,7 @@ impl Builder {
         let mut items = Vec::with_capacity(n as usize);
         for i in 0..n as usize {
             let row: Vec<Val> = columns.iter().map(|c| c[i]).collect();
-            let v = self.bind_and_inline(f, &units, &row, args)?;
+            let v = self.bind_and_inline(f, &units, &row, args, span)?;
             if v.ty.array_len().is_some() {
                 self.error(
                     Diagnostic::error("E0365", format!("`{name}` returns an array, so it cannot be mapped over an array"))
@@ -111,6 +111,7 @@ impl Builder {
         units: &[(&ast::Ident, &ast::UnitExpr, Unit)],
         vals: &[Val],
         args: &[Expr],
+        call: Span,
     ) -> Option<Val> {
         let name = &f.name.name;
         let mut body_scope = Scope { what: "function parameter", ..Scope::default() };
@@ -132,7 +133,16 @@ impl Builder {
             }
             body_scope.locals.insert(pname.name.clone(), retyped(*v, u.dim));
         }
-        self.body(f, &body_scope)
+        let before = self.diags.len();
+        let out = self.body(f, &body_scope);
+        // A function with a parameter of any length is checked only where it is called, so
+        // an error in its body (arrays of two lengths, an index past the end) is this call's:
+        // say which call, or a function called in ten places leaves the user guessing.
+        if units.iter().any(|(_, unit, _)| unit.shape == Some(None)) && self.diags.len() > before {
+            let new: Vec<Diagnostic> = self.diags.drain(before..).map(|d| d.note(call, format!("in this call of `{name}`"))).collect();
+            self.diags.extend(new);
+        }
+        out
     }
 
     /// A function's body compiled in `scope` (its parameters bound), checked against the
