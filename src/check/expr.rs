@@ -218,6 +218,12 @@ pub struct Builder {
     /// Stages inside models inlined so far into this builder's code (capped, E0457: a model
     /// that uses another twice, many levels deep, grows exponentially).
     pub(super) stages_inlined: usize,
+    /// Tables that failed to load (already reported): reading their columns is silent,
+    /// rather than a false "unknown name".
+    pub failed_tables: Arc<std::collections::HashSet<String>>,
+    /// Whether an expression read a column of such a table: its failure is reported, so
+    /// a value missing because of it is not an internal error.
+    pub read_failed_table: bool,
 }
 
 impl Default for Builder {
@@ -256,6 +262,8 @@ impl Builder {
             arrays: Vec::new(),
             fault_sites: Vec::new(),
             stages_inlined: 0,
+            failed_tables: Arc::new(std::collections::HashSet::new()),
+            read_failed_table: false,
         }
     }
 
@@ -629,6 +637,10 @@ impl Builder {
         if parts.len() == 2 {
             if let Some(t) = self.data.get(&first.name).cloned() {
                 return self.table_column(&t, &first.name, &parts[1]);
+            }
+            if self.failed_tables.contains(&first.name) {
+                self.read_failed_table = true;
+                return None;
             }
         }
         let mut d = Diagnostic::error("E0312", format!("unknown name `{}`", ast::path_name(parts))).at(span);

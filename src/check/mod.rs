@@ -67,6 +67,8 @@ pub struct Context<'w> {
     pub diags: Vec<Diagnostic>,
     departures: Vec<Departure>,
     departure_spans: HashSet<Span>,
+    /// Tables declared outside models that failed to load (E0370, already reported).
+    failed_tables: Arc<HashSet<String>>,
 }
 
 impl<'w> Context<'w> {
@@ -87,6 +89,7 @@ impl<'w> Context<'w> {
             diags: Vec::new(),
             departures: Vec::new(),
             departure_spans: HashSet::new(),
+            failed_tables: Arc::new(world.tables.iter().filter(|t| t.item.data.is_none()).map(|t| t.item.decl.name.name.clone()).collect()),
         };
         cx.atmospheres = Arc::new(load_atmospheres(world, &mut cx.diags));
         for f in &world.functions {
@@ -137,6 +140,7 @@ impl<'w> Context<'w> {
         b.model_data = Arc::clone(&self.model_data);
         b.models = Arc::clone(&self.models);
         b.failed_uses = Arc::clone(&self.failed_uses);
+        b.failed_tables = Arc::clone(&self.failed_tables);
         b
     }
 

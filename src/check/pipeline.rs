@@ -673,7 +673,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         // Every declared output must have compiled, or an error must say why (a failure that
         // reported nothing would silently drop a column).
         let declared = self.pipe.members.iter().filter(|m| matches!(m, PipelineMember::Output { .. })).count();
-        let reported = !self.b.diags.is_empty() || self.reported_by_loader;
+        let reported = !self.b.diags.is_empty() || self.reported_by_loader || self.b.read_failed_table;
         if !reported && self.outputs.len() != declared {
             self.b.error(
                 Diagnostic::error(
