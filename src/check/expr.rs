@@ -215,6 +215,15 @@ pub struct Builder {
     /// Where each solve and interpolation that runs (was not folded) is, for run-time
     /// failures.
     pub fault_sites: Vec<super::fault::FaultSite>,
+    /// Stages inside models inlined so far into this builder's code (capped, E0457: a model
+    /// that uses another twice, many levels deep, grows exponentially).
+    pub(super) stages_inlined: usize,
+    /// Tables that failed to load (already reported): reading their columns is silent,
+    /// rather than a false "unknown name".
+    pub failed_tables: Arc<std::collections::HashSet<String>>,
+    /// Whether an expression read a column of such a table: its failure is reported, so
+    /// a value missing because of it is not an internal error.
+    pub read_failed_table: bool,
 }
 
 impl Default for Builder {
@@ -252,6 +261,9 @@ impl Builder {
             frames: Vec::new(),
             arrays: Vec::new(),
             fault_sites: Vec::new(),
+            stages_inlined: 0,
+            failed_tables: Arc::new(std::collections::HashSet::new()),
+            read_failed_table: false,
         }
     }
 
@@ -617,9 +629,10 @@ impl Builder {
                 }
                 let mut d =
                     Diagnostic::error("E0311", format!("`{}` has no `{}`", first.name, parts[1].name)).at(parts[1].span).label("not found");
-                d = match closest(&parts[1].name, g.keys()) {
+                let names = crate::check::mission::group_names(&first.name, g.keys());
+                d = match closest(&parts[1].name, names.iter()) {
                     Some(s) => d.hint(format!("did you mean `{}.{s}`?", first.name)),
-                    None => d.hint(format!("`{}` has: {}", first.name, sorted_keys(g))),
+                    None => d.hint(format!("`{}` has: {}", first.name, names.join(", "))),
                 };
                 self.error(d);
                 return None;
@@ -628,6 +641,10 @@ impl Builder {
         if parts.len() == 2 {
             if let Some(t) = self.data.get(&first.name).cloned() {
                 return self.table_column(&t, &first.name, &parts[1]);
+            }
+            if self.failed_tables.contains(&first.name) {
+                self.read_failed_table = true;
+                return None;
             }
         }
         let mut d = Diagnostic::error("E0312", format!("unknown name `{}`", ast::path_name(parts))).at(span);
