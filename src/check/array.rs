@@ -529,6 +529,33 @@ struct Grid {
     z: Vec<f64>,
 }
 
+impl Builder {
+    /// A value that passed [`fits_decl`] for `unit`, as the declaration makes it: a count
+    /// checked whole (`int`), the declared dimension.
+    pub fn declared(&mut self, v: Val, unit: &crate::syntax::ast::UnitExpr, dim: Dim, at: Span, name: &str) -> Option<Val> {
+        let v = if super::expr::is_int(unit) { self.whole(v, at, name)? } else { v };
+        Some(retyped(v, dim))
+    }
+
+    /// An unknown per-step value of a declared type (a function or model checked alone):
+    /// one input slot, or an array of them. None for an array of any length, which only a
+    /// use can give.
+    pub fn unknown_of(&mut self, unit: &crate::syntax::ast::UnitExpr, dim: Dim, name: &crate::syntax::ast::Ident) -> Option<Val> {
+        let one = |b: &mut Self| {
+            let s = b.input_slot(&name.name, Var::Step);
+            Val { ty: Ty::Num(dim), var: Var::Step, op: Operand::Slot(s) }
+        };
+        match unit.shape {
+            None => Some(one(self)),
+            Some(Some(n)) => {
+                let items: Vec<Val> = (0..n).map(|_| one(self)).collect();
+                self.make_array(items, name.span)
+            }
+            Some(None) => None,
+        }
+    }
+}
+
 /// Whether a value fits a declared unit and shape (`m`, `m[11]`, `m[]`).
 pub fn fits_decl(t: &Ty, want: &Dim, shape: Option<Option<u32>>) -> bool {
     match (shape, t) {

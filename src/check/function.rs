@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 
 use super::array::{fits_decl, retyped, show_decl};
-use super::expr::{arity, is_builtin, is_int, plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
+use super::expr::{arity, is_builtin, plain_zero_in_offset_unit, show_ty, Builder, Scope, Val};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{self, Expr};
 use crate::units::Unit;
@@ -131,8 +131,8 @@ impl Builder {
                 );
                 return None;
             }
-            let v = if is_int(unit) { self.whole(*v, a.span, &pname.name)? } else { *v };
-            body_scope.locals.insert(pname.name.clone(), retyped(v, u.dim));
+            let v = self.declared(*v, unit, u.dim, a.span, &pname.name)?;
+            body_scope.locals.insert(pname.name.clone(), v);
         }
         let before = self.diags.len();
         let out = self.body(f, &body_scope);
@@ -199,18 +199,7 @@ impl Builder {
         let mut args = Vec::new();
         for (p, unit) in &f.params {
             let Some(u) = self.unit(unit) else { return };
-            let mut unknown = || {
-                let s = self.input_slot(&p.name, Var::Step);
-                Val { ty: Ty::Num(u.dim), var: Var::Step, op: Operand::Slot(s) }
-            };
-            let v = match unit.shape {
-                Some(Some(n)) => {
-                    let items: Vec<Val> = (0..n).map(|_| unknown()).collect();
-                    let Some(v) = self.make_array(items, p.span) else { return };
-                    v
-                }
-                _ => unknown(),
-            };
+            let Some(v) = self.unknown_of(unit, u.dim, p) else { return };
             args.push(v);
         }
         // Bind the unknowns directly (no argument expressions to check).

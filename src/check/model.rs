@@ -4,7 +4,7 @@
 use std::collections::{HashMap, HashSet};
 
 use crate::check::array::{fits_decl, retyped, show_decl};
-use crate::check::expr::{is_int, plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
+use crate::check::expr::{plain_zero_in_offset_unit, show_ty, Builder, Operand, Scope, Ty, Val, Var};
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{self, Expr, ModelMember};
 use crate::units::Dim;
@@ -28,8 +28,7 @@ pub fn declared_let(b: &mut Builder, name: &ast::Ident, unit: Option<&ast::UnitE
         );
         return None;
     }
-    let v = if crate::check::expr::is_int(u) { b.whole(v, value.span, &name.name)? } else { v };
-    Some(retyped(v, un.dim))
+    b.declared(v, u, un.dim, value.span, &name.name)
 }
 
 /// The bindings of a stage of N copies as each copy sees them: a `share` binding is the
@@ -329,15 +328,11 @@ impl<'a, 'm> Inliner<'a, 'm> {
                     );
                     return None;
                 }
-                let v = if is_int(unit) { b.whole(*v, n.span, &name.name)? } else { *v };
-                Some(retyped(v, u.dim))
+                b.declared(*v, unit, u.dim, n.span, &name.name)
             }
             (None, Some(_)) if self.varied.contains_key(&name.name) => {
                 let v = Val { ty: Ty::Num(u.dim), var: Var::Design, op: Operand::Slot(self.varied[&name.name]) };
-                if is_int(unit) {
-                    return b.whole(v, name.span, &name.name);
-                }
-                Some(v)
+                b.declared(v, unit, u.dim, name.span, &name.name)
             }
             (None, Some(def)) => {
                 let v = b.expr(def, &Scope { what: "model", ..Scope::default() })?;
@@ -357,8 +352,7 @@ impl<'a, 'm> Inliner<'a, 'm> {
                     );
                     return None;
                 }
-                let v = if is_int(unit) { b.whole(v, def.span, &name.name)? } else { v };
-                Some(retyped(v, u.dim))
+                b.declared(v, unit, u.dim, def.span, &name.name)
             }
             (None, None) => {
                 b.error(
@@ -460,23 +454,11 @@ pub fn check_alone(model: &ast::Model, b: &mut Builder) {
     for m in &model.members {
         if let ModelMember::Input { name, unit, default: None } = m {
             if let Some(u) = b.unit(unit) {
-                let mut unknown = || {
-                    let s = b.input_slot(&name.name, Var::Step);
-                    Val { ty: Ty::Num(u.dim), var: Var::Step, op: Operand::Slot(s) }
-                };
-                let v = match unit.shape {
-                    None => unknown(),
-                    Some(Some(n)) => {
-                        let items: Vec<Val> = (0..n).map(|_| unknown()).collect();
-                        let Some(v) = b.array_of(items, name.span) else { continue };
-                        v
-                    }
-                    Some(None) => {
-                        any_length = true;
-                        continue;
-                    }
-                };
-                binds.push((name.clone(), v));
+                match b.unknown_of(unit, u.dim, name) {
+                    Some(v) => binds.push((name.clone(), v)),
+                    None if unit.shape == Some(None) => any_length = true,
+                    None => {}
+                }
             }
         }
     }
