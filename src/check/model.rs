@@ -116,8 +116,8 @@ pub fn inline(
     for member in &model.members {
         let name = match member {
             ModelMember::Function(_) | ModelMember::Table(_) => None,
-            ModelMember::Stage { name, module, bindings, span, group } => {
-                m.stage(name, module, bindings, *span, group.as_ref());
+            ModelMember::Stage(st) => {
+                m.stage(st);
                 None
             }
             ModelMember::Input { name, unit, default } => m.input(name, unit, default.as_ref()).map(|v| (name, v)),
@@ -130,7 +130,7 @@ pub fn inline(
         };
         match (name, member) {
             (Some((name, v)), _) => m.define(name, v),
-            (None, ModelMember::Output { .. } | ModelMember::Function(_) | ModelMember::Table(_) | ModelMember::Stage { .. }) => {}
+            (None, ModelMember::Output { .. } | ModelMember::Function(_) | ModelMember::Table(_) | ModelMember::Stage(_)) => {}
             // A definition that failed poisons its name, so its uses add no follow-on errors.
             (None, ModelMember::Input { name, .. } | ModelMember::Let { name, .. } | ModelMember::Assign { name, .. }) => {
                 m.ok = false;
@@ -220,14 +220,9 @@ impl<'a, 'm> Inliner<'a, 'm> {
     /// `stage NAME = MODULE { ... }` inside a model: the other model inlined with bindings
     /// from this one's scope, its outputs readable as `NAME.output`. A model that uses
     /// itself, directly or through others, is E0457.
-    fn stage(
-        &mut self,
-        name: &ast::Ident,
-        module: &ast::Ident,
-        bindings: &[(ast::Ident, Expr)],
-        span: Span,
-        group: Option<&ast::StageGroup>,
-    ) {
+    fn stage(&mut self, st: &ast::Stage) {
+        let ast::Stage { name, module, bindings, span, group } = st;
+        let (span, group) = (*span, group.as_ref());
         let fail = |me: &mut Self| {
             me.ok = false;
             me.scope.poisoned.insert(name.name.clone());

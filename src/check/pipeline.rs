@@ -403,7 +403,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         let mut members: Vec<&PipelineMember> = Vec::new();
         for m in &self.pipe.members {
             match m {
-                PipelineMember::Stage { name, span, .. } => {
+                PipelineMember::Stage(ast::Stage { name, span, .. }) => {
                     nodes.push(Node { name: name.name.clone(), kind: "stage", span: *span, deps: Vec::new() });
                     members.push(m);
                 }
@@ -419,7 +419,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         for m in &members {
             let mut r = Vec::new();
             match m {
-                PipelineMember::Stage { bindings, .. } => bindings.iter().for_each(|(_, e)| refs(e, &mut r)),
+                PipelineMember::Stage(st) => st.bindings.iter().for_each(|(_, e)| refs(e, &mut r)),
                 PipelineMember::Let { value, .. } => refs(value, &mut r),
                 _ => {}
             }
@@ -457,7 +457,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
                 self.b.error(
                     Diagnostic::error("E0454", format!("a {} cannot be named `{}`", n.kind, n.name))
                         .at(match members[i] {
-                            PipelineMember::Stage { name, .. } => name.span,
+                            PipelineMember::Stage(st) => st.name.span,
                             _ => n.span,
                         })
                         .hint("`leg`, `geometry`, `state` and atmosphere names are taken: `leg.speed` must keep meaning the leg"),
@@ -473,7 +473,7 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
             // Poisoned until defined: a failed stage or let adds no follow-on errors.
             self.scope.poisoned.insert(nodes[i].name.clone());
             match members[i] {
-                PipelineMember::Stage { name, module, bindings, span, group } => self.stage(name, module, bindings, *span, group.as_ref()),
+                PipelineMember::Stage(st) => self.stage(st),
                 PipelineMember::Let { name, unit, value } => {
                     let b = &mut self.b;
                     let Some(v) = b.expr(value, &self.scope).and_then(|v| model::declared_let(b, name, unit.as_ref(), value, v)) else {
@@ -488,14 +488,9 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         }
     }
 
-    fn stage(
-        &mut self,
-        name: &ast::Ident,
-        module: &ast::Ident,
-        bindings: &[(ast::Ident, Expr)],
-        span: Span,
-        group: Option<&ast::StageGroup>,
-    ) {
+    fn stage(&mut self, st: &ast::Stage) {
+        let ast::Stage { name, module, bindings, span, group } = st;
+        let (span, group) = (*span, group.as_ref());
         let Some(model) = self.cx.world.models.get(&module.name) else {
             // A module that failed to load was reported by the loader; one never named by a
             // `use` needs one.

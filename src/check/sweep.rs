@@ -640,7 +640,7 @@ fn model_parameter_dim(cx: &Context, pipe: &ast::Pipeline, stage: &str, input: &
         .members
         .iter()
         .find_map(|m| match m {
-            ast::PipelineMember::Stage { name, module, bindings, .. } if name.name == stage => Some((module, bindings)),
+            ast::PipelineMember::Stage(st) if st.name.name == stage => Some((&st.module, &st.bindings)),
             _ => None,
         })
         .ok_or_else(|| format!("pipeline `{}` has no stage `{stage}`", pipe.name.name))?;

@@ -55,6 +55,17 @@ pub struct Function {
     pub span: Span,
 }
 
+/// `stage NAME = [N x] MODULE { bindings }`, in a pipeline or inside a model.
+#[derive(Clone, Debug)]
+pub struct Stage {
+    pub name: Ident,
+    pub module: Ident,
+    pub bindings: Vec<(Ident, Expr)>,
+    pub span: Span,
+    /// `N x MODULE`: N identical copies, and each binding's mark (aligned with `bindings`).
+    pub group: Option<StageGroup>,
+}
+
 /// The copies of a stage like `stage rotors = 4 x MODULE { ... }` and its bindings' marks.
 #[derive(Clone, Debug)]
 pub struct StageGroup {
@@ -87,15 +98,7 @@ pub enum ModelMember {
     /// A data table local to the model.
     Table(TableDecl),
     /// `stage rotor = rotor.bem_linear { ... }`: another model inlined into this one.
-    Stage {
-        name: Ident,
-        module: Ident,
-        bindings: Vec<(Ident, Expr)>,
-        span: Span,
-        /// `N x MODULE`: N identical copies, and each binding's mark (aligned with
-        /// `bindings`).
-        group: Option<StageGroup>,
-    },
+    Stage(Stage),
     Input {
         name: Ident,
         unit: UnitExpr,
@@ -241,15 +244,7 @@ pub enum PipelineMember {
         init: Expr,
         bounds: Option<Box<(Expr, Expr)>>,
     },
-    Stage {
-        name: Ident,
-        module: Ident,
-        bindings: Vec<(Ident, Expr)>,
-        span: Span,
-        /// `N x MODULE`: N identical copies, and each binding's mark (aligned with
-        /// `bindings`).
-        group: Option<StageGroup>,
-    },
+    Stage(Stage),
     Let {
         name: Ident,
         unit: Option<UnitExpr>,

@@ -317,7 +317,7 @@ impl Lower {
             let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
             let name = self.ident(it.next().unwrap());
             let (module, bindings, group) = self.stage_parts(it);
-            return ModelMember::Stage { name, module, bindings, span, group };
+            return ModelMember::Stage(Stage { name, module, bindings, span, group });
         }
         if rule == Rule::table_item {
             let span = self.span(&p);
@@ -470,7 +470,7 @@ impl Lower {
             }
             Rule::stage_decl => {
                 let (module, bindings, group) = self.stage_parts(it);
-                PipelineMember::Stage { name, module, bindings, span, group }
+                PipelineMember::Stage(Stage { name, module, bindings, span, group })
             }
             Rule::let_decl => {
                 let (unit, value) = self.opt_unit_then_expr(it);
