@@ -3,6 +3,8 @@
 //! by one thread from start to end, and results are collected in case order, so the output
 //! bits do not depend on the thread count.
 
+mod fast;
+
 use rayon::prelude::*;
 
 use crate::check::expr::Var;
@@ -11,6 +13,7 @@ use crate::check::pipeline::StateSpec;
 use crate::check::{MissionData, Program, Study};
 use crate::syntax::ast::Reduction;
 use crate::vm::{Lane, LANES};
+use fast::{FastLanes, FastSteps, Stops};
 
 /// Per-output reduction state.
 #[derive(Clone, Copy, Debug)]
@@ -254,15 +257,15 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
     p.design_code.run(slots, atm);
     let solves = !p.fault_sites.is_empty();
     let mut fault: Option<RunFault> = None;
-    let mut note = |slots: &[f64], leg: Option<usize>, step: Option<u64>, time: f64| {
+    let note = |fault: &mut Option<RunFault>, slots: &[f64], leg: Option<usize>, step: Option<u64>, time: f64| {
         if fault.is_none() {
             if let Some((site, code, info)) = failed_site(p, slots) {
-                fault = Some(RunFault { site, code, info, leg, step, time });
+                *fault = Some(RunFault { site, code, info, leg, step, time });
             }
         }
     };
     if solves {
-        note(slots, None, None, 0.0);
+        note(&mut fault, slots, None, None, 0.0);
     }
     let mut clock = 0.0;
     for s in &p.states {
@@ -311,6 +314,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
     let mut durations = Vec::with_capacity(m.legs.len());
     let mut total_steps = 0;
     let mut watch = Watch::new(p);
+    let mut fast = FastSteps::new(p, &every);
     let mut flown: Option<Vec<LegData>> = None;
     for li in 0..m.legs.len() {
         let leg = flown.as_ref().map_or(&m.legs[li], |f| &f[li]);
@@ -319,22 +323,38 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
         }
         p.leg_code.run(slots, atm);
         if solves {
-            note(slots, Some(li), None, clock);
+            note(&mut fault, slots, Some(li), None, clock);
         }
         watch.leg();
         let mut acc = vec![Acc::EMPTY; nout];
         let plan = leg_plan_of(p, &m.name, leg, li, dt, total_steps);
         let (n, last_dt) = (plan.n, plan.last_dt);
         let mut taken = n;
-        for k in 0..n {
+        let mut k = 0;
+        // The step code has already run for step k: a compiled loop stopped there.
+        let mut ran = false;
+        while k < n {
+            // After a leg's first step (firsts, and accumulators that hold nothing), whole
+            // runs of equal steps go to a compiled loop where there is one.
+            let upto = if last_dt == dt { n } else { n - 1 };
+            if !ran && k > 0 && upto > k && plan.event.is_none() && !p.rk4 {
+                let stops = Stops { requires: watch.on.then_some(&watch.lists.step[..]), faults: solves && fault.is_none() };
+                if let Some(t) = fast.steps(p, slots, [&mut acc, &mut mission_acc], stops, upto - k, dt) {
+                    watch.advance(t.steps, dt);
+                    (k, ran) = (k + t.steps, t.stopped);
+                    continue;
+                }
+            }
             let h = if k + 1 == n { last_dt } else { dt };
-            p.step_code.run(slots, atm);
+            if !std::mem::take(&mut ran) {
+                p.step_code.run(slots, atm);
+            }
             if plan.ends_before(k, slots) {
                 taken = k;
                 break;
             }
             if solves {
-                note(slots, Some(li), Some(k), clock + k as f64 * dt);
+                note(&mut fault, slots, Some(li), Some(k), clock + k as f64 * dt);
             }
             watch.step(slots, h);
             if k == 0 {
@@ -365,6 +385,7 @@ pub fn run_design(p: &Program, m: &MissionData, dt: f64, slots: &mut [f64]) -> C
                 }
             }
             clamp_states(&bounded, slots);
+            k += 1;
         }
         if taken == n && plan.event.is_some() && !event_met_at_end(p, &plan, slots) {
             durations.push(plan.flown(n, leg.duration, dt));
@@ -472,6 +493,7 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
     let mut used = [0u64; LANES];
     let mut dead = [false; LANES];
     let mut watch = LaneWatch::new(p);
+    let mut fast = FastLanes::new(p, &run.every);
     for (li, leg) in m.legs.iter().enumerate() {
         for (slot, v) in p.leg_slots.iter().zip(leg.values()) {
             slots[*slot as usize] = [v; LANES];
@@ -483,11 +505,26 @@ pub fn run_mission_lanes(p: &Program, m: &MissionData, dt: f64, slots: &mut [Lan
             continue;
         }
         let (n, last_dt) = steps_of(leg.duration, dt);
-        for k in 0..n {
+        let (mut k, mut ran) = (0, false);
+        while k < n {
+            // As in `run_design`: after a leg's first step, runs of equal steps in a compiled
+            // loop, while every lane or none has failed a requirement.
+            let upto = if last_dt == dt { n } else { n - 1 };
+            if !ran && k > 0 && upto > k && watch.open.is_multiple_of(LANES) {
+                let stops = Stops { requires: (watch.open > 0).then_some(&watch.lists.step[..]), faults: false };
+                if let Some(t) = fast.steps(p, slots, &mut run.acc, stops, upto - k, dt) {
+                    watch.advance(t.steps, dt);
+                    (k, ran) = (k + t.steps, t.stopped);
+                    continue;
+                }
+            }
             let h = if k + 1 == n { last_dt } else { dt };
-            p.lane_code[2].run_lanes(slots, atm);
+            if !std::mem::take(&mut ran) {
+                p.lane_code[2].run_lanes(slots, atm);
+            }
             watch.step(slots, h, None);
             run.take_step(slots, h, None);
+            k += 1;
         }
         used.iter_mut().for_each(|u| *u += n);
         if n > 0 {
@@ -858,6 +895,16 @@ impl Watch {
         self.time += h;
     }
 
+    /// `steps` steps of `h` taken without a violation (by a compiled loop): the clock
+    /// moves as [`Watch::step`] moves it, one addition a step.
+    fn advance(&mut self, steps: u64, h: f64) {
+        if self.on {
+            for _ in 0..steps {
+                self.time += h;
+            }
+        }
+    }
+
     fn check(&mut self, slots: &[f64]) {
         let list = self.lists.at(self.legs, self.first_step);
         if let Some(&(require, _)) = list.iter().find(|(_, s)| slots[*s as usize] == 0.0) {
@@ -915,6 +962,17 @@ impl LaneWatch {
         for l in 0..LANES {
             if active.is_none_or(|a| a[l]) {
                 self.time[l] += h;
+            }
+        }
+    }
+
+    /// [`Watch::advance`] in every lane.
+    fn advance(&mut self, steps: u64, h: f64) {
+        if self.open > 0 {
+            for t in &mut self.time {
+                for _ in 0..steps {
+                    *t += h;
+                }
             }
         }
     }

@@ -25,6 +25,7 @@ pub mod numfmt;
 pub mod output;
 pub mod plot;
 pub mod solver;
+pub mod steps;
 pub mod sweep;
 pub mod syntax;
 pub mod table;

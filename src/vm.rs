@@ -572,6 +572,10 @@ impl Code {
     pub fn ops(&self) -> &[Op] {
         &self.ops
     }
+    /// One past the highest slot the code touches.
+    pub fn needs(&self) -> usize {
+        self.needs
+    }
     pub fn tables(&self) -> &Tables {
         &self.tables
     }
@@ -924,6 +928,52 @@ impl Code {
         let _ = engine;
         // SAFETY: as in `run`: every index is below `self.needs <= slots.len()`.
         unsafe { run_ops_lanes(&self.ops, &self.tables, slots.as_mut_ptr(), atmospheres) }
+    }
+}
+
+impl Code {
+    /// `spec`'s steps as one compiled loop (`crate::steps`), when the native engine is
+    /// selected and the loop compiles. The caller has checked the slots and the buffer.
+    pub(crate) fn steps_native(
+        &self,
+        spec: &crate::steps::StepSpec,
+        slots: &mut [f64],
+        acc: &mut [f64],
+        n: u64,
+        h: f64,
+        atmospheres: &[Atmosphere],
+    ) -> Option<crate::steps::Taken> {
+        #[cfg(feature = "native")]
+        if Engine::current() == Engine::Native {
+            let f = self.native.steps(crate::native::Shape::Scalar, spec, &self.ops, &self.tables, self.outside.as_deref())?;
+            // SAFETY: `StepSpec::run` checked that every slot of the code and the spec is in
+            // `slots` and that `acc` holds the spec's accumulators.
+            return Some(unsafe { f.run_steps(crate::native::bytes(slots), acc.as_mut_ptr().cast(), n, h, &self.tables, atmospheres) });
+        }
+        let _ = (spec, slots, acc, n, h, atmospheres);
+        None
+    }
+
+    /// [`Code::steps_native`] over lanes.
+    pub(crate) fn steps_native_lanes(
+        &self,
+        spec: &crate::steps::StepSpec,
+        slots: &mut [Lane],
+        acc: &mut [Lane],
+        n: u64,
+        h: f64,
+        atmospheres: &[Atmosphere],
+    ) -> Option<crate::steps::Taken> {
+        #[cfg(feature = "native")]
+        if Engine::current() == Engine::Native {
+            let f = self.native.steps(crate::native::Shape::Lanes, spec, &self.ops, &self.tables, self.outside.as_deref())?;
+            // SAFETY: as in `steps_native`.
+            return Some(unsafe {
+                f.run_steps(crate::native::lane_bytes(slots), acc.as_mut_ptr().cast(), n, h, &self.tables, atmospheres)
+            });
+        }
+        let _ = (spec, slots, acc, n, h, atmospheres);
+        None
     }
 }
 

@@ -337,6 +337,60 @@ proptest! {
         check_lanes(&fused, &lanes)?;
     }
 
+    /// A step loop compiled whole (`rdaa::steps`: step code, stops, reductions, Euler update,
+    /// bounds) against its reference over the interpreter: the same steps taken, the same
+    /// bits in every slot and accumulator, scalar and in lanes.
+    #[test]
+    fn step_loops_take_the_same_steps_with_the_same_bits(
+        gens in proptest::collection::vec(gen_op(), 1..30),
+        vals in proptest::collection::vec(value(), (INPUTS as usize) * LANES),
+        accs in proptest::collection::vec(value(), 20 * LANES),
+        g in gen_steps(),
+    ) {
+        let (ops, tables, n) = Builder::program(&gens, INPUTS);
+        let visible: Vec<u32> = (0..n).filter(|s| !body_temporaries(&tables).contains(&(*s as usize))).collect();
+        let spec = step_spec(&g, &visible);
+        let hidden = body_temporaries(&tables);
+        let code = Code::with_tables(ops, Arc::new(tables));
+        let atm = atmospheres();
+        let mut init = vec![f64::NAN; n as usize + 1];
+        init[..INPUTS as usize].copy_from_slice(&vals[..INPUTS as usize]);
+        (init[1], init[3]) = (0.0, 10.0);
+        let acc0: Vec<f64> = accs[..4 * spec.every.len()].to_vec();
+        let (mut a, mut b, mut acc_a, mut acc_b) = (init.clone(), init.clone(), acc0.clone(), acc0);
+        let ta = spec.run_reference(&code, &mut a, &mut acc_a, g.n, g.h, &atm);
+        let tb = spec.run(&code, &mut b, &mut acc_b, g.n, g.h, &atm).expect("a compiled loop");
+        prop_assert_eq!(ta, tb);
+        for (i, (x, y)) in a.iter().zip(&b).enumerate().filter(|(i, _)| !hidden.contains(i)) {
+            prop_assert!(same(*x, *y), "slot {i}: reference {x:e}, native {y:e}");
+        }
+        for (i, (x, y)) in acc_a.iter().zip(&acc_b).enumerate() {
+            prop_assert!(same(*x, *y), "accumulator {i}: reference {x:e}, native {y:e}");
+        }
+        let mut lanes = vec![[f64::NAN; LANES]; n as usize + 1];
+        for l in 0..LANES {
+            for i in 0..INPUTS as usize {
+                lanes[i][l] = vals[l * INPUTS as usize + i];
+            }
+            (lanes[1][l], lanes[3][l]) = (0.0, 10.0);
+        }
+        let acc0: Vec<Lane> = (0..4 * spec.every.len()).map(|j| std::array::from_fn(|l| accs[j * LANES + l])).collect();
+        let (mut a, mut b, mut acc_a, mut acc_b) = (lanes.clone(), lanes, acc0.clone(), acc0);
+        let ta = spec.run_reference_lanes(&code, &mut a, &mut acc_a, g.n, g.h, &atm);
+        let tb = spec.run_lanes(&code, &mut b, &mut acc_b, g.n, g.h, &atm).expect("a compiled loop");
+        prop_assert_eq!(ta, tb);
+        for (i, (x, y)) in a.iter().zip(&b).enumerate().filter(|(i, _)| !hidden.contains(i)) {
+            for l in 0..LANES {
+                prop_assert!(same(x[l], y[l]), "slot {i} lane {l}: reference {:e}, native {:e}", x[l], y[l]);
+            }
+        }
+        for (i, (x, y)) in acc_a.iter().zip(&acc_b).enumerate() {
+            for l in 0..LANES {
+                prop_assert!(same(x[l], y[l]), "accumulator {i} lane {l}: reference {:e}, native {:e}", x[l], y[l]);
+            }
+        }
+    }
+
     /// Code told which slots are read outside it (`Code::keeping`, as the pipeline tells its
     /// lists): native code may keep the others in registers only, and every kept slot must
     /// still have the interpreter's bits.
@@ -389,6 +443,50 @@ proptest! {
                 prop_assert!(same(a[i as usize][l], b[i as usize][l]), "kept slot {i} lane {l}");
             }
         }
+    }
+}
+
+/// A random step loop: which inputs are states and which slots are their rates, bounds,
+/// reduced values and stops (fractions, picked among the program's visible slots).
+#[derive(Clone, Debug)]
+struct GenSteps {
+    rates: Vec<(f64, bool)>,
+    bounds: Vec<(f64, f64)>,
+    every: Vec<(f64, usize)>,
+    zero: Vec<f64>,
+    positive: Vec<f64>,
+    n: u64,
+    h: f64,
+}
+
+fn gen_steps() -> impl Strategy<Value = GenSteps> {
+    let f = || 0.0..1.0f64;
+    (
+        proptest::collection::vec((f(), any::<bool>()), 0..3),
+        proptest::collection::vec((f(), f()), 0..2),
+        proptest::collection::vec((f(), 0..5usize), 0..5),
+        proptest::collection::vec(f(), 0..2),
+        proptest::collection::vec(f(), 0..2),
+        0..12u64,
+        prop_oneof![Just(1.0), Just(0.25), Just(0.1), Just(-0.5)],
+    )
+        .prop_map(|(rates, bounds, every, zero, positive, n, h)| GenSteps { rates, bounds, every, zero, positive, n, h })
+}
+
+/// States are inputs 0, 2, 4 (the program reads them and never writes them; 1 and 3
+/// bound its solves).
+const STATES: [u32; 3] = [0, 2, 4];
+
+fn step_spec(g: &GenSteps, visible: &[u32]) -> rdaa::steps::StepSpec {
+    use rdaa::steps::Fold;
+    let pick = |f: f64| visible[((f * visible.len() as f64) as usize).min(visible.len() - 1)];
+    const FOLDS: [Fold; 5] = [Fold::Sum, Fold::Integral, Fold::Last, Fold::Min, Fold::Max];
+    rdaa::steps::StepSpec {
+        rates: g.rates.iter().enumerate().map(|(i, &(r, neg))| (STATES[i], pick(r), neg)).collect(),
+        bounded: g.bounds.iter().enumerate().map(|(i, &(lo, hi))| (STATES[2 - i], pick(lo), pick(hi))).collect(),
+        every: g.every.iter().map(|&(s, k)| (pick(s), FOLDS[k])).collect(),
+        stop_if_zero: g.zero.iter().map(|&s| pick(s)).collect(),
+        stop_if_positive: g.positive.iter().map(|&s| pick(s)).collect(),
     }
 }
 

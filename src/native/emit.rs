@@ -50,26 +50,43 @@ impl<'m> Unit<'m> {
     }
 
     fn function(&mut self, ops: &[Op], prev: Option<u32>, tables: &Tables, elide: &HashSet<u32>) -> Option<FuncId> {
-        let ptr = self.module.target_config().pointer_type();
-        let mut ctx = self.module.make_context();
-        ctx.func.signature.params.push(AbiParam::new(ptr));
-        ctx.func.signature.params.push(AbiParam::new(ptr));
-        let sig = ctx.func.signature.clone();
-        {
-            let mut b = FunctionBuilder::new(&mut ctx.func, &mut self.fbc);
-            let block = b.create_block();
-            b.append_block_params_for_function_params(block);
-            b.switch_to_block(block);
-            b.seal_block(block);
-            let (s, cx) = (b.block_params(block)[0], b.block_params(block)[1]);
+        let shape = self.shape;
+        self.define(&[], None, |b, params, ptr| {
+            let (s, cx) = (params[0], params[1]);
             let written: HashSet<u32> = ops.iter().flat_map(|op| liveness::clobbers(op, tables)).collect();
-            let mut e = Emitter::new(&mut b, self.shape, s, cx, ptr, elide, written);
+            let mut e = Emitter::new(b, shape, s, cx, ptr, elide, written);
             let mut prev = prev;
             for op in ops {
                 e.op(op, prev, tables);
                 prev = Some(op.dst());
             }
             b.ins().return_(&[]);
+        })
+    }
+
+    /// Declares and compiles a function of (slots, context, `params`...) returning `ret`,
+    /// whose entry block `body` fills (given the entry's parameters and the pointer type).
+    pub(super) fn define(
+        &mut self,
+        params: &[Type],
+        ret: Option<Type>,
+        body: impl FnOnce(&mut FunctionBuilder, &[Value], Type),
+    ) -> Option<FuncId> {
+        let ptr = self.module.target_config().pointer_type();
+        let mut ctx = self.module.make_context();
+        ctx.func.signature.params.push(AbiParam::new(ptr));
+        ctx.func.signature.params.push(AbiParam::new(ptr));
+        ctx.func.signature.params.extend(params.iter().map(|&t| AbiParam::new(t)));
+        ctx.func.signature.returns.extend(ret.map(AbiParam::new));
+        let sig = ctx.func.signature.clone();
+        {
+            let mut b = FunctionBuilder::new(&mut ctx.func, &mut self.fbc);
+            let block = b.create_block();
+            b.append_block_params_for_function_params(block);
+            b.switch_to_block(block);
+            let params = b.block_params(block).to_vec();
+            body(&mut b, &params, ptr);
+            b.seal_all_blocks();
             b.finalize();
         }
         let name = format!("rdaa{}", self.count);
@@ -85,6 +102,10 @@ impl<'m> Unit<'m> {
         self.module.clear_context(&mut ctx);
         ok.then_some(id)
     }
+
+    pub(super) fn shape(&self) -> Shape {
+        self.shape
+    }
 }
 
 /// The unary functions emitted as instructions; the others call `vm::un`. In lanes a call
@@ -99,13 +120,13 @@ pub fn bin_inline(f: Bin) -> bool {
 }
 
 /// A slot's value: one f64, or the four two-wide vectors of a lane.
-type Val = Vec<Value>;
+pub(super) type Val = Vec<Value>;
 
 /// The comparison of each lane: an i8 for a scalar, a lane mask for vectors.
-type Mask = Vec<Value>;
+pub(super) type Mask = Vec<Value>;
 
-struct Emitter<'a, 'b> {
-    b: &'a mut FunctionBuilder<'b>,
+pub(super) struct Emitter<'a, 'b> {
+    pub(super) b: &'a mut FunctionBuilder<'b>,
     shape: Shape,
     s: Value,
     ctx: Value,
@@ -122,7 +143,7 @@ struct Emitter<'a, 'b> {
 }
 
 impl<'a, 'b> Emitter<'a, 'b> {
-    fn new(
+    pub(super) fn new(
         b: &'a mut FunctionBuilder<'b>,
         shape: Shape,
         s: Value,
@@ -134,19 +155,22 @@ impl<'a, 'b> Emitter<'a, 'b> {
         Emitter { b, shape, s, ctx, ptr, cache: HashMap::new(), elide, written, masks: HashMap::new(), sigs: HashMap::new() }
     }
 
-    fn ty(&self) -> Type {
+    pub(super) fn shape_of(&self) -> Shape {
+        self.shape
+    }
+    pub(super) fn ty(&self) -> Type {
         match self.shape {
             Shape::Scalar => types::F64,
             Shape::Lanes => types::F64X2,
         }
     }
-    fn parts(&self) -> usize {
+    pub(super) fn parts(&self) -> usize {
         match self.shape {
             Shape::Scalar => 1,
             Shape::Lanes => crate::vm::LANES / 2,
         }
     }
-    fn flags(&self) -> MemFlags {
+    pub(super) fn flags(&self) -> MemFlags {
         match self.shape {
             Shape::Scalar => MemFlags::trusted(),
             // A `Lane` is only 8-byte aligned.
@@ -165,7 +189,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
         }
     }
 
-    fn get(&mut self, i: u32) -> Val {
+    pub(super) fn get(&mut self, i: u32) -> Val {
         if let Some(v) = self.cache.get(&i) {
             return v.clone();
         }
@@ -184,7 +208,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
             })
             .collect()
     }
-    fn set(&mut self, i: u32, v: Val) {
+    pub(super) fn set(&mut self, i: u32, v: Val) {
         let flags = self.flags();
         let stored = if self.elide.contains(&i) { &[][..] } else { &v[..] };
         for (k, &x) in stored.iter().enumerate() {
@@ -193,6 +217,13 @@ impl<'a, 'b> Emitter<'a, 'b> {
         }
         self.cache.insert(i, v);
         self.masks.remove(&i);
+    }
+    /// At the head of a loop: nothing computed before is at hand, but the values `seeds`
+    /// (the loop's parameters) are.
+    pub(super) fn reset(&mut self, seeds: impl IntoIterator<Item = (u32, Val)>) {
+        self.cache.clear();
+        self.masks.clear();
+        self.cache.extend(seeds);
     }
     /// A slot written behind the compiled code's back (by a helper): reload it.
     fn forget(&mut self, i: u32) {
@@ -207,7 +238,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
         self.masks.insert(i, m);
     }
 
-    fn constant(&mut self, x: f64) -> Val {
+    pub(super) fn constant(&mut self, x: f64) -> Val {
         let c = self.b.ins().f64const(x);
         match self.shape {
             Shape::Scalar => vec![c],
@@ -217,23 +248,23 @@ impl<'a, 'b> Emitter<'a, 'b> {
             }
         }
     }
-    fn map1(&mut self, x: &Val, f: impl Fn(&mut FunctionBuilder<'b>, Value) -> Value) -> Val {
+    pub(super) fn map1(&mut self, x: &Val, f: impl Fn(&mut FunctionBuilder<'b>, Value) -> Value) -> Val {
         x.iter().map(|&a| f(self.b, a)).collect()
     }
-    fn map2(&mut self, x: &Val, y: &Val, f: impl Fn(&mut FunctionBuilder<'b>, Value, Value) -> Value) -> Val {
+    pub(super) fn map2(&mut self, x: &Val, y: &Val, f: impl Fn(&mut FunctionBuilder<'b>, Value, Value) -> Value) -> Val {
         x.iter().zip(y).map(|(&a, &c)| f(self.b, a, c)).collect()
     }
-    fn cmp(&mut self, cc: FloatCC, x: &Val, y: &Val) -> Mask {
+    pub(super) fn cmp(&mut self, cc: FloatCC, x: &Val, y: &Val) -> Mask {
         self.map2(x, y, |b, a, c| b.ins().fcmp(cc, a, c))
     }
     fn and(&mut self, m: &Mask, n: &Mask) -> Mask {
         self.map2(m, n, |b, a, c| b.ins().band(a, c))
     }
-    fn or(&mut self, m: &Mask, n: &Mask) -> Mask {
+    pub(super) fn or(&mut self, m: &Mask, n: &Mask) -> Mask {
         self.map2(m, n, |b, a, c| b.ins().bor(a, c))
     }
     /// `if m then t else e`, lane by lane.
-    fn select(&mut self, m: &Mask, t: &Val, e: &Val) -> Val {
+    pub(super) fn select(&mut self, m: &Mask, t: &Val, e: &Val) -> Val {
         match self.shape {
             Shape::Scalar => vec![self.b.ins().select(m[0], t[0], e[0])],
             Shape::Lanes => (0..m.len())
@@ -430,7 +461,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
     }
 
     /// One op; `prev` is the slot the op before it wrote (the register forms read it).
-    fn op(&mut self, op: &Op, prev: Option<u32>, tables: &Tables) {
+    pub(super) fn op(&mut self, op: &Op, prev: Option<u32>, tables: &Tables) {
         let r = || prev.expect("a register form is never the first op (Code::with_tables)");
         match *op {
             Op::Add(d, a, c) => self.bin(Bin::Add, d, a, c),

@@ -16,9 +16,10 @@
 mod calls;
 mod emit;
 mod liveness;
+mod step_loop;
 
 use std::collections::{BTreeSet, HashSet};
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use cranelift_codegen::isa::OwnedTargetIsa;
 use cranelift_codegen::settings::{self, Configurable};
@@ -40,10 +41,15 @@ pub enum Shape {
 
 type Entry = unsafe extern "C" fn(*mut u8, *const Ctx);
 
+/// A step loop (`step_loop.rs`): slots, context, steps, h, accumulators; the steps taken.
+type LoopEntry = unsafe extern "C" fn(*mut u8, *const Ctx, u64, f64, *mut u8) -> u64;
+
 /// Compiled code for one shape: the chunks of the list in order, and the bodies of the solves
 /// it reaches by solve index.
 pub struct Func {
     chunks: Vec<Entry>,
+    /// For a step loop, the loop (and `chunks` is empty).
+    looped: Option<LoopEntry>,
     bodies: Vec<Option<Vec<Entry>>>,
     /// Owns the machine code the pointers above point into.
     _memory: Memory,
@@ -79,6 +85,29 @@ impl Func {
                 std::panic::resume_unwind(p);
             }
         }
+    }
+
+    /// Runs the compiled step loop: up to `n` steps of `h` (`crate::steps`).
+    ///
+    /// # Safety
+    /// As [`Func::run`], and `acc` holds the loop's accumulators in `s`'s layout.
+    pub unsafe fn run_steps(
+        &self,
+        s: *mut u8,
+        acc: *mut u8,
+        n: u64,
+        h: f64,
+        tables: &Tables,
+        atmospheres: &[Atmosphere],
+    ) -> crate::steps::Taken {
+        let f = self.looped.expect("a step loop");
+        let ctx =
+            Ctx { atmospheres: atmospheres.as_ptr(), n_atmospheres: atmospheres.len(), tables, func: self, panic: Default::default() };
+        let steps = unsafe { f(s, &ctx, n, h, acc) };
+        if let Some(p) = ctx.panic.take() {
+            std::panic::resume_unwind(p);
+        }
+        crate::steps::Taken { steps, stopped: steps < n }
     }
 
     /// Runs solve `i`'s compiled body (every solve the list reaches has one: `compile`).
@@ -127,12 +156,34 @@ fn isa() -> Option<&'static OwnedTargetIsa> {
 /// Compiles `ops` (and every solve body they reach) for `shape`; None when this host has no
 /// Cranelift backend or compilation fails, and the code then runs interpreted.
 pub fn compile(ops: &[Op], tables: &Tables, shape: Shape, outside: Option<&HashSet<u32>>) -> Option<Func> {
+    compile_with(ops, tables, shape, |unit| unit.list(ops, tables, outside).map(|c| (c, None)))
+}
+
+/// Compiles `ops` as one step loop with `spec`'s work after each step (`step_loop.rs`).
+pub fn compile_steps(
+    ops: &[Op],
+    tables: &Tables,
+    shape: Shape,
+    spec: &crate::steps::StepSpec,
+    outside: Option<&HashSet<u32>>,
+) -> Option<Func> {
+    compile_with(ops, tables, shape, |unit| unit.step_loop(ops, tables, spec, outside).map(|id| (Vec::new(), Some(id))))
+}
+
+/// Compiles what `main` declares (chunks, or a loop), then the body of every solve `ops`
+/// reach.
+fn compile_with(
+    ops: &[Op],
+    tables: &Tables,
+    shape: Shape,
+    main: impl FnOnce(&mut emit::Unit) -> Option<(Vec<cranelift_module::FuncId>, Option<cranelift_module::FuncId>)>,
+) -> Option<Func> {
     let isa = isa()?.clone();
     // Owned by `Memory` from the start, so a compile that fails frees what it allocated.
     let mut memory = Memory(Some(JITModule::new(JITBuilder::with_isa(isa, cranelift_module::default_libcall_names()))));
     let module = memory.0.as_mut().expect("just made");
     let mut unit = emit::Unit::new(module, shape);
-    let chunks = unit.list(ops, tables, outside)?;
+    let (chunks, looped) = main(&mut unit)?;
     let mut bodies = vec![None; tables.solves.len()];
     for i in reached_solves(ops, tables) {
         let sv = &tables.solves[i as usize];
@@ -157,8 +208,12 @@ pub fn compile(ops: &[Op], tables: &Tables, shape: Shape, outside: Option<&HashS
             .collect()
     };
     let chunks = resolve(&chunks);
+    let looped = looped.map(|id| {
+        // SAFETY: the loop was declared with the `LoopEntry` signature (step_loop.rs).
+        unsafe { std::mem::transmute::<*const u8, LoopEntry>(module.get_finalized_function(id)) }
+    });
     let bodies = bodies.iter().map(|b| b.as_ref().map(resolve)).collect();
-    Some(Func { chunks, bodies, _memory: memory })
+    Some(Func { chunks, looped, bodies, _memory: memory })
 }
 
 fn newton_derivative(sv: &crate::vm::Solve) -> Option<u32> {
@@ -186,11 +241,16 @@ fn reached_solves(ops: &[Op], tables: &Tables) -> BTreeSet<u32> {
     seen
 }
 
+/// A compiled step loop (None: it could not be compiled) for a shape and a spec.
+type StepLoop = (Shape, crate::steps::StepSpec, Option<Arc<Func>>);
+
 /// Lazily compiled native code of one [`Code`](crate::vm::Code), shared by its clones.
 #[derive(Default)]
 pub struct Cache {
     scalar: OnceLock<Option<Func>>,
     lanes: OnceLock<Option<Func>>,
+    /// Step loops, by shape and spec (a program has a few: with and without stops).
+    loops: Mutex<Vec<StepLoop>>,
 }
 
 impl Cache {
@@ -201,6 +261,28 @@ impl Cache {
             Shape::Lanes => &self.lanes,
         };
         cell.get_or_init(|| if ops.is_empty() { None } else { compile(ops, tables, shape, outside) }).as_ref()
+    }
+}
+
+impl Cache {
+    /// The compiled step loop for `shape` and `spec`, compiling it on first use.
+    pub fn steps(
+        &self,
+        shape: Shape,
+        spec: &crate::steps::StepSpec,
+        ops: &[Op],
+        tables: &Tables,
+        outside: Option<&HashSet<u32>>,
+    ) -> Option<Arc<Func>> {
+        // Asked once per leg, not per step; a poisoned lock only means another thread's
+        // compile panicked, and the list is still whole.
+        let mut loops = self.loops.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, _, f)) = loops.iter().find(|(sh, sp, _)| *sh == shape && sp == spec) {
+            return f.clone();
+        }
+        let f = if ops.is_empty() { None } else { compile_steps(ops, tables, shape, spec, outside).map(Arc::new) };
+        loops.push((shape, spec.clone(), f.clone()));
+        f
     }
 }
 
