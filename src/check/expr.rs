@@ -250,6 +250,12 @@ pub struct Builder {
     /// The stages whose models are being inlined, innermost last (`model` used at `span`),
     /// for failures found while checking (a constant solve).
     pub(super) used_at: Vec<(String, Span)>,
+    /// The names of the stages being inlined, outermost first: a model's requirement is
+    /// named by them (`rotor.tip_mach`).
+    pub(super) stage_path: Vec<String>,
+    /// The requirements of the models inlined so far, named by their stages, in the order
+    /// they were inlined: the program that inlines them watches them as its own.
+    pub model_requires: Vec<super::require::Requirement>,
     pub(super) family_refs: Vec<Arc<crate::table::TableFamily>>,
     /// Where defined names and their types are written down for editors (`check::query`);
     /// None (nothing recorded) everywhere else.
@@ -290,6 +296,8 @@ impl Builder {
             solve_memo: HashMap::new(),
             reused_sites: Vec::new(),
             used_at: Vec::new(),
+            stage_path: Vec::new(),
+            model_requires: Vec::new(),
             family_refs: Vec::new(),
             failed_uses: Arc::new(std::collections::HashSet::new()),
             calls: Vec::new(),

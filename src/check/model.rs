@@ -108,10 +108,12 @@ pub fn inline(
         declared_order: Vec::new(),
         offset_out: HashMap::new(),
         outputs: HashMap::new(),
+        required: HashMap::new(),
         ok: true,
     };
     let first_site = m.b.fault_sites.len();
     let first_reused = m.b.reused_sites.len();
+    let first_diag = m.b.diags.len();
     // A model checked alone is used nowhere.
     let used = at != model.id.span;
     if used {
@@ -139,10 +141,21 @@ pub fn inline(
             }
             ModelMember::Let { name, unit, value } => m.let_(name, unit.as_ref(), value).map(|v| (name, v)),
             ModelMember::Assign { name, value } => m.assign(name, value).map(|v| (name, v)),
+            ModelMember::Require(r) => {
+                m.require(r);
+                None
+            }
         };
         match (name, member) {
             (Some((name, v)), _) => m.define(name, v),
-            (None, ModelMember::Output { .. } | ModelMember::Function(_) | ModelMember::Table(_) | ModelMember::Stage(_)) => {}
+            (
+                None,
+                ModelMember::Output { .. }
+                | ModelMember::Function(_)
+                | ModelMember::Table(_)
+                | ModelMember::Stage(_)
+                | ModelMember::Require(_),
+            ) => {}
             // A definition that failed poisons its name, so its uses add no follow-on errors.
             (
                 None,
@@ -159,6 +172,9 @@ pub fn inline(
         }
     }
     m.unassigned_outputs();
+    if used {
+        m.b.note_stages_on(first_diag, model.span);
+    }
     // A failure inside the model at run time names the stage that used it, also for the
     // sites of earlier solves that a shared solve of this model's code reused.
     if used {
@@ -198,6 +214,8 @@ struct Inliner<'a, 'm> {
     /// Outputs declared in `degC`/`degF`: a plain 0 assigned to one is E0332.
     offset_out: HashMap<String, (crate::units::Unit, Span)>,
     outputs: HashMap<String, Val>,
+    /// Each requirement's name, where first defined (E0702 for a second).
+    required: HashMap<&'m str, Span>,
     ok: bool,
 }
 
@@ -312,7 +330,9 @@ impl<'a, 'm> Inliner<'a, 'm> {
         }
         let Some(bound) = share_among(self.b, group, bound) else { return fail(self) };
         self.b.inlining.push(here.clone());
+        self.b.stage_path.push(name.name.clone());
         let outs = inline(self.b, &sub, &bound, span, &HashMap::new());
+        self.b.stage_path.pop();
         self.b.inlining.pop();
         match outs {
             Some(outs) => {
@@ -474,6 +494,37 @@ impl<'a, 'm> Inliner<'a, 'm> {
         let v = retyped(v, dim);
         self.outputs.insert(name.name.clone(), v);
         Some(v)
+    }
+
+    /// `require NAME: CONDITION`: compiled in the model's scope and handed to the program
+    /// that inlines the model as a requirement of the stage, named by the stages that lead
+    /// to it (`rotor.tip_mach`, `vehicle.rotor.tip_mach`).
+    fn require(&mut self, r: &'m ast::Require) {
+        let owner = format!("model `{}`", self.model.id.name);
+        if !crate::check::require::first_of_its_name(self.b, &mut self.required, r, &owner) {
+            return;
+        }
+        let Some(v) = self.b.expr(&r.cond, &self.scope) else { return };
+        if !crate::check::require::is_condition(self.b, r, &v) {
+            return;
+        }
+        if v.op == Operand::Const(0.0) {
+            self.b.error(
+                Diagnostic::warning(
+                    "E0780",
+                    format!("requirement `{}` of `{}` is false for every case (its inputs are constants)", r.name.name, self.model.id.name),
+                )
+                .at(r.cond.span)
+                .label("false")
+                .hint("every case that uses the model here is infeasible; change the inputs the stage binds, or the model's defaults"),
+            );
+        }
+        let name: Vec<&str> = self.b.stage_path.iter().map(String::as_str).chain([r.name.name.as_str()]).collect();
+        let name = name.join(".");
+        let var = if v.var == Var::Const { Var::Design } else { v.var };
+        self.b.name_slot(v, &format!("require.{name}"));
+        let slot = self.b.slot(v);
+        self.b.model_requires.push(crate::check::require::Requirement { name, span: r.name.span, slot, var });
     }
 
     /// E0430 for each declared output never assigned, in declaration order, when nothing

@@ -18,6 +18,9 @@ pub struct ModelFn {
     inputs: Vec<u32>,
     /// (output name, slot), in declaration order.
     pub outputs: Vec<(String, u32)>,
+    /// (requirement name, slot: 1 while it holds), in declaration order, a nested model's
+    /// named by its stage (`rotor.tip_mach`).
+    pub requirements: Vec<(String, u32)>,
     atmospheres: Vec<Atmosphere>,
     /// The solves and interpolations that can fail at run time, with their status slots.
     fault_sites: Vec<crate::check::fault::FaultSite>,
@@ -97,7 +100,10 @@ impl ModelFn {
             binds.push((name.clone(), v));
         }
         let outs = model::inline(&mut b, model, &binds, model.id.span, &HashMap::new());
+        // A warning (a requirement false at every point) is the verdict's to tell.
+        b.diags.retain(|d| d.severity == crate::diag::Severity::Error);
         let Some(outs) = outs.filter(|_| b.diags.is_empty()) else { return Err(b.diags) };
+        let requirements = std::mem::take(&mut b.model_requires).into_iter().map(|r| (r.name, r.slot)).collect();
         let mut outputs = Vec::new();
         for m in &model.members {
             if let ModelMember::Output { name, .. } = m {
@@ -124,6 +130,7 @@ impl ModelFn {
             code: Code::with_tables(design, b.code_tables()),
             inputs: slots,
             outputs,
+            requirements,
             fault_sites: std::mem::take(&mut b.fault_sites),
             atmospheres: b.atmospheres,
         })
@@ -153,6 +160,18 @@ impl ModelFn {
         }
         self.code.run(scratch, &self.atmospheres);
         self.outputs.iter().map(|(_, s)| scratch[*s as usize]).collect()
+    }
+
+    /// Whether each requirement holds (in declaration order) at the given input values (SI).
+    pub fn verdicts(&self, x: &[f64], scratch: &mut Vec<f64>) -> Vec<bool> {
+        self.eval(x, scratch);
+        self.requirements.iter().map(|(_, s)| scratch[*s as usize] != 0.0).collect()
+    }
+
+    /// [`ModelFn::verdicts`] for [`LANES`] points at once, by lane.
+    pub fn verdicts_lanes(&self, x: &[Lane], scratch: &mut Vec<Lane>) -> Vec<[bool; LANES]> {
+        self.eval_lanes(x, scratch);
+        self.requirements.iter().map(|(_, s)| scratch[*s as usize].map(|v| v != 0.0)).collect()
     }
 
     pub fn output(&self, name: &str) -> Option<usize> {

@@ -179,14 +179,20 @@ pub fn compile_for(cx: &Context, pipe: &ast::Pipeline, g: &GeometryDef, design_i
     let node_index = first_index(&nodes);
     let sinks = pc.rates_and_outputs(&node_index);
     pc.check_outputs();
+    // The pipeline's own requirements first, then its stages' (from their models), in the
+    // order the stages were inlined: at one step the first false one in this order is the
+    // violation, so a pipeline's own keeps its place.
     pc.requires = require::pipeline(&mut pc.b, &pc.scope, pipe);
+    pc.requires.append(&mut pc.b.model_requires);
     pc.events = event::compile(&mut pc.b, &pc.scope, pipe, missions);
     let graph = PipelineGraph { name: pipe.name.name.clone(), nodes, sinks };
-    if !pc.b.diags.is_empty() {
+    // Warnings (a model's requirement false for every case) do not stop the program.
+    if pc.b.diags.iter().any(|d| d.severity == crate::diag::Severity::Error) {
         return Compiled { program: None, diags: pc.b.diags, departures: pc.b.departures, graph: Some(graph) };
     }
+    let diags = std::mem::take(&mut pc.b.diags);
     let (program, departures) = pc.finish(g, design_inputs);
-    Compiled { program: Some(program), diags: Vec::new(), departures, graph: Some(graph) }
+    Compiled { program: Some(program), diags, departures, graph: Some(graph) }
 }
 
 /// The index of each name's first node.
@@ -520,7 +526,10 @@ impl<'c, 'w> PipelineCompiler<'c, 'w> {
         }
         let Some(bound) = model::share_among(&mut self.b, group, bound) else { return };
         let varied = self.stage_inputs.get(&name.name).cloned().unwrap_or_default();
-        if let Some(outs) = model::inline(&mut self.b, &model.item, &bound, span, &varied) {
+        self.b.stage_path.push(name.name.clone());
+        let outs = model::inline(&mut self.b, &model.item, &bound, span, &varied);
+        self.b.stage_path.pop();
+        if let Some(outs) = outs {
             for (k, v) in &outs {
                 self.b.name_slot(*v, &format!("{}.{k}", name.name));
             }

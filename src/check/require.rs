@@ -58,7 +58,7 @@ pub fn pipeline(b: &mut Builder, scope: &Scope, pipe: &ast::Pipeline) -> Vec<Req
 }
 
 /// E0702 for a second requirement of one name in `owner`; true for the first.
-fn first_of_its_name<'a>(b: &mut Builder, seen: &mut HashMap<&'a str, Span>, r: &'a ast::Require, owner: &str) -> bool {
+pub(super) fn first_of_its_name<'a>(b: &mut Builder, seen: &mut HashMap<&'a str, Span>, r: &'a ast::Require, owner: &str) -> bool {
     match seen.get(r.name.name.as_str()) {
         Some(first) => {
             b.error(
@@ -77,7 +77,7 @@ fn first_of_its_name<'a>(b: &mut Builder, seen: &mut HashMap<&'a str, Span>, r: 
 }
 
 /// E0700 unless `v` is a bool.
-fn is_condition(b: &mut Builder, r: &ast::Require, v: &Val) -> bool {
+pub(super) fn is_condition(b: &mut Builder, r: &ast::Require, v: &Val) -> bool {
     if v.ty == Ty::Bool {
         return true;
     }

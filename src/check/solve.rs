@@ -59,6 +59,25 @@ impl Builder {
         d
     }
 
+    /// The stage notes on each diagnostic from `first` on whose place is in the model at
+    /// `model` (not on the stage's bindings, which the user sees where they are): an error
+    /// on a module's line says which stage, and where, used the module. An inner model's
+    /// diagnostics already have the whole chain from its own inlining.
+    pub(super) fn note_stages_on(&mut self, first: usize, model: Span) {
+        let notes = self.stage_notes();
+        for d in &mut self.diags[first..] {
+            let Some(at) = d.span else { continue };
+            if at.file != model.file || at.start < model.start || at.end > model.end {
+                continue;
+            }
+            for n in &notes {
+                if !d.notes.contains(n) {
+                    d.notes.push(n.clone());
+                }
+            }
+        }
+    }
+
     /// What the names of a solve's equation resolve to besides its scope's values: the
     /// functions, tables and atmospheres by name. A model inlined inside another sees that
     /// model's functions and tables too, so the same equation in the same place may call

@@ -119,6 +119,8 @@ pub enum ModelMember {
         name: Ident,
         value: Expr,
     },
+    /// `require NAME: CONDITION`: a requirement of every stage that uses the model.
+    Require(Require),
 }
 
 /// A model input that is a table (or a family of tables, one per key), with the columns the
@@ -279,7 +281,7 @@ pub enum PipelineMember {
     Require(Require),
 }
 
-/// `require NAME: CONDITION`, in a pipeline, a study or a sweep.
+/// `require NAME: CONDITION`, in a pipeline, a model, a study or a sweep.
 #[derive(Clone, Debug)]
 pub struct Require {
     pub name: Ident,

@@ -344,6 +344,9 @@ impl Lower {
 
     fn model_member(&mut self, p: P) -> ModelMember {
         let rule = p.as_rule();
+        if rule == Rule::require_def {
+            return ModelMember::Require(self.require(p));
+        }
         if rule == Rule::stage_decl {
             let span = self.span(&p);
             let mut it = p.into_inner().filter(|x| !is_kw(x.as_rule()));
