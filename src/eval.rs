@@ -157,23 +157,35 @@ fn prepare(req: &Request) -> Result<Prepared, Error> {
 /// `rdaa run` does after writing its tables.
 pub fn run(req: &Request, print: &dyn Fn(&str) -> Result<(), Error>) -> Result<(), Error> {
     let Prepared { module, f, fixed, table } = prepare(req)?;
+    let required: Vec<&str> = f.requirements.iter().map(|(n, _)| n.as_str()).collect();
     match table {
         None => {
-            let values: Vec<Value> = f.eval(&fixed, &mut Vec::new()).into_iter().zip(&module.outputs).map(|(v, o)| shown(v, o)).collect();
-            let text = if req.json { json_text(&module.outputs, &values) } else { table_text(&module.outputs, &values) };
+            let (values, verdicts) = split_row(f.eval(&fixed, &mut Vec::new()), &module.outputs);
+            let text = if req.json {
+                json_text(&module.outputs, &values, &required, &verdicts)
+            } else {
+                table_text(&module.outputs, &values) + &verdicts_text(&required, &verdicts)
+            };
             print(&text)?;
             not_finite(&module.outputs, &[values], None, &|_, when| f.fault(&fixed, when), &module.world)
         }
         Some(table) => {
-            let rows = eval_rows(&f, &fixed, &table.rows);
-            let rows: Vec<Vec<Value>> =
-                rows.into_iter().map(|r| r.into_iter().zip(&module.outputs).map(|(v, o)| shown(v, o)).collect()).collect();
-            let text = csv_text(&module.outputs, &rows)?;
+            let (rows, verdicts): (Vec<Vec<Value>>, Vec<Vec<bool>>) =
+                eval_rows(&f, &fixed, &table.rows).into_iter().map(|r| split_row(r, &module.outputs)).unzip();
+            let text = csv_text(&module.outputs, &rows, &required, &verdicts)?;
             print(&text)?;
             let why = |i: usize, when: &str| f.fault(&[fixed.as_slice(), table.rows[i].as_slice()].concat(), when);
             not_finite(&module.outputs, &rows, Some(&table.row_lines), &why, &module.world)
         }
     }
+}
+
+/// One evaluation's outputs in their declared units, and whether each requirement holds
+/// (`ModelFn::eval` gives the verdicts after the outputs). A violated requirement is a
+/// result: it is printed, and `rdaa eval` still exits 0.
+fn split_row(mut si: Vec<f64>, outputs: &[Output]) -> (Vec<Value>, Vec<bool>) {
+    let verdicts = si.split_off(outputs.len()).into_iter().map(|v| v != 0.0).collect();
+    (si.into_iter().zip(outputs).map(|(v, o)| shown(v, o)).collect(), verdicts)
 }
 
 /// One column of an evaluation: an output, or an input the `--csv` file gives per row;
@@ -735,26 +747,44 @@ fn table_text(outputs: &[Output], values: &[Value]) -> String {
     s
 }
 
-fn json_text(outputs: &[Output], values: &[Value]) -> String {
+/// The verdicts after the outputs' lines: `require NAME  holds` (or `fails`), names aligned.
+fn verdicts_text(names: &[&str], verdicts: &[bool]) -> String {
+    let w = names.iter().map(|n| n.chars().count()).max().unwrap_or(0);
+    let mut s = String::new();
+    for (n, ok) in names.iter().zip(verdicts) {
+        s.push_str(&format!("require {n:<w$}  {}\n", if *ok { "holds" } else { "fails" }));
+    }
+    s
+}
+
+fn json_text(outputs: &[Output], values: &[Value], names: &[&str], verdicts: &[bool]) -> String {
     let fields: Vec<String> = outputs
         .iter()
         .zip(values)
         .map(|(o, v)| format!("    {}: {{\"value\": {}, \"unit\": {}}}", json_string(&o.name), v.json(), json_string(&o.unit_text)))
         .collect();
-    format!("{{\n  \"outputs\": {{\n{}\n  }}\n}}\n", fields.join(",\n"))
+    let mut s = format!("{{\n  \"outputs\": {{\n{}\n  }}", fields.join(",\n"));
+    if !names.is_empty() {
+        let verdicts: Vec<String> = names.iter().zip(verdicts).map(|(n, ok)| format!("    {}: {ok}", json_string(n))).collect();
+        s.push_str(&format!(",\n  \"requirements\": {{\n{}\n  }}", verdicts.join(",\n")));
+    }
+    s + "\n}\n"
 }
 
 fn json_string(s: &str) -> String {
     serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
 }
 
-fn csv_text(outputs: &[Output], rows: &[Vec<Value>]) -> Result<String, Error> {
+/// The rows as CSV: a column per output, then one per requirement (`require.NAME`, `true`
+/// or `false`).
+fn csv_text(outputs: &[Output], rows: &[Vec<Value>], names: &[&str], verdicts: &[Vec<bool>]) -> Result<String, Error> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let header: Vec<String> = outputs.iter().map(|o| format!("{} [{}]", o.name, o.unit_text)).collect();
+    let mut header: Vec<String> = outputs.iter().map(|o| format!("{} [{}]", o.name, o.unit_text)).collect();
+    header.extend(names.iter().map(|n| format!("require.{n}")));
     let internal = |e: csv::Error| Error::Internal(format!("writing CSV: {e}"));
     w.write_record(&header).map_err(internal)?;
-    for r in rows {
-        w.write_record(r.iter().map(Value::text)).map_err(internal)?;
+    for (r, v) in rows.iter().zip(verdicts) {
+        w.write_record(r.iter().map(Value::text).chain(v.iter().map(bool::to_string))).map_err(internal)?;
     }
     let bytes = w.into_inner().map_err(|e| Error::Internal(format!("writing CSV: {e}")))?;
     String::from_utf8(bytes).map_err(|e| Error::Internal(e.to_string()))
@@ -822,7 +852,21 @@ mod tests {
         ];
         let t = table_text(&outs, &[Value::Scalar(1.5), Value::Scalar(300.25), Value::Scalar(0.7)]);
         assert_eq!(t, "v_i   = 1.5    m/s\npower = 300.25 W\nFM    = 0.7\n");
-        let j = json_text(&outs[..1], &[Value::Scalar(f64::NAN)]);
+        let j = json_text(&outs[..1], &[Value::Scalar(f64::NAN)], &[], &[]);
         assert_eq!(j, "{\n  \"outputs\": {\n    \"v_i\": {\"value\": null, \"unit\": \"m/s\"}\n  }\n}\n");
+    }
+
+    #[test]
+    fn verdicts_follow_the_outputs() {
+        let u = Unit { dim: crate::units::Dim::NONE, scale: 1.0, offset: 0.0 };
+        let outs = vec![Output { name: "FM".into(), unit: u, unit_text: "1".into() }];
+        assert_eq!(
+            verdicts_text(&["tip_mach", "rpm_positive"], &[false, true]),
+            "require tip_mach      fails\nrequire rpm_positive  holds\n"
+        );
+        let j = json_text(&outs, &[Value::Scalar(0.5)], &["tip_mach"], &[false]);
+        assert_eq!(j, "{\n  \"outputs\": {\n    \"FM\": {\"value\": 0.5, \"unit\": \"1\"}\n  },\n  \"requirements\": {\n    \"tip_mach\": false\n  }\n}\n");
+        let c = csv_text(&outs, &[vec![Value::Scalar(0.5)]], &["tip_mach"], &[vec![true]]).unwrap();
+        assert_eq!(c, "FM [1],require.tip_mach\n0.5,true\n");
     }
 }

@@ -1,11 +1,14 @@
-//! `rotor.bemt` at the binary: the inputs it refuses (each fixture of
-//! `tests/fixtures/rotor_checks/` carries its expectation, `// expect: CODE at L:C in
-//! models/...`, `// why:`, `// says:`), and the physics its header claims: a rigid rotor's
-//! hover CT does not depend on its speed without Reynolds- and Mach-number effects, the
-//! Prandtl-Glauert factor raises the thrust with the tip Mach number as theory bounds it,
-//! and a hub station (Prandtl factor zero) carries no load and needs no root, so an axial
-//! point at high advance ratio solves. The run-time checks (descent, rpm <= 0) are
-//! fixtures of `tests/fixtures/finite/`.
+//! `rotor.bemt` at the binary: the inputs it refuses and the requirements it states (each
+//! fixture of `tests/fixtures/rotor_checks/` carries its expectation: `// expect: CODE at
+//! L:C in models/...`, the diagnostic, an error that stops the study when it is checked or
+//! a warning; `// violated: STAGE.NAME in leg L at T`, the requirement the case fails, in
+//! which case the run writes its tables and exits 0, and 1 with `--strict`; `// why:`;
+//! `// says: TEXT` the output must hold), and the physics its header claims: a rigid
+//! rotor's hover CT does not depend on its speed without Reynolds- and Mach-number effects,
+//! the Prandtl-Glauert factor raises the thrust with the tip Mach number as theory bounds
+//! it, and a hub station (Prandtl factor zero) carries no load and needs no root, so an
+//! axial point at high advance ratio solves. The run-time stop (descent) is a fixture of
+//! `tests/fixtures/finite/`.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -25,33 +28,82 @@ fn fixtures() -> Vec<PathBuf> {
     v
 }
 
+/// One `rotor_checks` fixture's expectations.
+struct Expected {
+    /// (code, line:col, file) of the diagnostic, if any.
+    diagnostic: Option<(String, String, String)>,
+    /// (requirement, leg, time) the case fails.
+    violated: Option<(String, String, String)>,
+    says: Vec<String>,
+}
+
+fn expected(text: &str) -> Expected {
+    let diagnostic = text.lines().find_map(|l| l.strip_prefix("// expect: ")).map(|e| {
+        let (code, rest) = e.split_once(" at ").unwrap();
+        let (at, module) = rest.split_once(" in ").unwrap();
+        (code.to_string(), at.to_string(), module.to_string())
+    });
+    let violated = text.lines().find_map(|l| l.strip_prefix("// violated: ")).map(|v| {
+        let (name, rest) = v.split_once(" in leg ").unwrap();
+        let (leg, time) = rest.split_once(" at ").unwrap();
+        (name.to_string(), leg.to_string(), time.to_string())
+    });
+    let says = text.lines().filter_map(|l| l.strip_prefix("// says: ")).map(String::from).collect();
+    Expected { diagnostic, violated, says }
+}
+
+fn run_fixture(f: &Path, dir: &Path, strict: bool) -> std::process::Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_rdaa"));
+    c.args(["run", "--out"]).arg(dir).arg(f).current_dir(root());
+    if strict {
+        c.arg("--strict");
+    }
+    c.output().unwrap()
+}
+
 #[test]
-fn refused_inputs_are_located_at_the_modules_checks() {
+fn refused_inputs_and_failed_requirements_are_located_at_the_modules_lines() {
     let files = fixtures();
-    assert!(files.len() >= 3, "expected the rotor_checks fixtures, found {}", files.len());
+    assert!(files.len() >= 4, "expected the rotor_checks fixtures, found {}", files.len());
     for f in files {
         let text = std::fs::read_to_string(&f).unwrap();
-        let expect = text.lines().find_map(|l| l.strip_prefix("// expect: ")).unwrap_or_else(|| panic!("{}: no `// expect:`", f.display()));
-        let (code, rest) = expect.split_once(" at ").unwrap();
-        let (at, module) = rest.split_once(" in ").unwrap();
+        let want = expected(&text);
+        assert!(want.diagnostic.is_some() || want.violated.is_some(), "{}: neither `// expect:` nor `// violated:`", f.display());
         let dir = tempfile::tempdir().unwrap();
-        let out = Command::new(env!("CARGO_BIN_EXE_rdaa"))
-            .args(["run", "-q", "--out"])
-            .arg(dir.path())
-            .arg(&f)
-            .current_dir(root())
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{}: {err}", f.display());
-        assert!(err.contains(&format!("error[{code}]")), "{}: {err}", f.display());
-        assert!(err.contains(&format!("{module}:{at}")), "{}: expected the error at {module}:{at}:\n{err}", f.display());
-        assert!(!err.contains("panicked"), "{err}");
-        for says in text.lines().filter_map(|l| l.strip_prefix("// says: ")) {
-            assert!(err.contains(says), "{}: expected the message to say `{says}`:\n{err}", f.display());
+        let out = run_fixture(&f, dir.path(), false);
+        let all = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        assert!(!all.contains("panicked"), "{all}");
+        if let Some((code, at, module)) = &want.diagnostic {
+            assert!(all.contains(&format!("[{code}]")), "{}: {all}", f.display());
+            assert!(all.contains(&format!("{module}:{at}")), "{}: expected {code} at {module}:{at}:\n{all}", f.display());
+            // The diagnostic on the module's line names the stage that used it.
+            assert!(all.contains("in `rotor.bemt`, used here"), "{}: no note at the stage:\n{all}", f.display());
         }
-        // Found when the study is checked: no half-written result.
-        assert!(!dir.path().join("missions.csv").exists(), "{}", f.display());
+        for says in &want.says {
+            assert!(all.contains(says.as_str()), "{}: expected the output to say `{says}`:\n{all}", f.display());
+        }
+        let missions = dir.path().join("missions.csv");
+        let Some((name, leg, time)) = &want.violated else {
+            // Found when the study is checked: no half-written result.
+            assert_eq!(out.status.code(), Some(1), "{}: {all}", f.display());
+            assert!(!missions.exists(), "{}", f.display());
+            continue;
+        };
+        // A failed requirement is a result: the tables are written, the run exits 0.
+        assert_eq!(out.status.code(), Some(0), "{}: {all}", f.display());
+        let csv = std::fs::read_to_string(&missions).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+        let cell = |c: &str| row[header.iter().position(|h| *h == c).unwrap_or_else(|| panic!("no column {c}: {csv}"))];
+        assert_eq!(
+            (cell("feasible"), cell("violated"), cell("violated_leg"), cell("violated_time_s")),
+            ("false", name.as_str(), leg.as_str(), time.as_str()),
+            "{}",
+            f.display()
+        );
+        assert!(row.iter().all(|c| !c.contains("NaN")), "{}: the numbers are still computed: {csv}", f.display());
+        let strict = tempfile::tempdir().unwrap();
+        assert_eq!(run_fixture(&f, strict.path(), true).status.code(), Some(1), "{}: --strict", f.display());
     }
 }
 

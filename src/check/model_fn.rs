@@ -151,7 +151,9 @@ impl ModelFn {
         })
     }
 
-    /// The outputs (SI, declaration order) at the given input values (SI).
+    /// The outputs (SI, declaration order) at the given input values (SI), then each
+    /// requirement's verdict (1 while it holds, else 0), in declaration order: one run gives
+    /// both, so a caller that reads only the outputs zips them with `outputs`.
     pub fn eval(&self, x: &[f64], scratch: &mut Vec<f64>) -> Vec<f64> {
         scratch.clear();
         scratch.extend_from_slice(&self.init);
@@ -159,26 +161,14 @@ impl ModelFn {
             scratch[*s as usize] = *v;
         }
         self.code.run(scratch, &self.atmospheres);
-        self.outputs.iter().map(|(_, s)| scratch[*s as usize]).collect()
-    }
-
-    /// Whether each requirement holds (in declaration order) at the given input values (SI).
-    pub fn verdicts(&self, x: &[f64], scratch: &mut Vec<f64>) -> Vec<bool> {
-        self.eval(x, scratch);
-        self.requirements.iter().map(|(_, s)| scratch[*s as usize] != 0.0).collect()
-    }
-
-    /// [`ModelFn::verdicts`] for [`LANES`] points at once, by lane.
-    pub fn verdicts_lanes(&self, x: &[Lane], scratch: &mut Vec<Lane>) -> Vec<[bool; LANES]> {
-        self.eval_lanes(x, scratch);
-        self.requirements.iter().map(|(_, s)| scratch[*s as usize].map(|v| v != 0.0)).collect()
+        self.outputs.iter().chain(&self.requirements).map(|(_, s)| scratch[*s as usize]).collect()
     }
 
     pub fn output(&self, name: &str) -> Option<usize> {
         self.outputs.iter().position(|(n, _)| n == name)
     }
 
-    /// The outputs (SI, declaration order) for [`LANES`] input points at once: `x[i]` holds
+    /// The outputs (SI, declaration order) and verdicts for [`LANES`] input points at once: `x[i]` holds
     /// input `i` of every lane. Each lane gets exactly the bits [`ModelFn::eval`] gives it
     /// (the same ops in the same order, `vm::Code::run_lanes`).
     pub fn eval_lanes(&self, x: &[Lane], scratch: &mut Vec<Lane>) -> Vec<Lane> {
@@ -188,6 +178,6 @@ impl ModelFn {
             scratch[*s as usize] = *v;
         }
         self.code.run_lanes(scratch, &self.atmospheres);
-        self.outputs.iter().map(|(_, s)| scratch[*s as usize]).collect()
+        self.outputs.iter().chain(&self.requirements).map(|(_, s)| scratch[*s as usize]).collect()
     }
 }
