@@ -85,6 +85,10 @@ pub enum Legend {
     TopRight,
     BottomLeft,
     BottomRight,
+    /// The corner whose box covers the fewest of the drawn markers and line samples (ties
+    /// in the order top left, top right, bottom left, bottom right): for data whose empty
+    /// corner is not known in advance.
+    Auto,
     /// No legend.
     None,
 }
@@ -268,7 +272,7 @@ pub(crate) fn draw_chart(svg: &mut Svg, c: &LineChart, w: f64, h: f64) {
     let lines = draw_series(svg, c, &pts, &f);
     draw_frame(svg, &f);
     draw_titles(svg, c, &f);
-    let legend = legend_layout(c, &f);
+    let legend = legend_layout(c, &f, &pts, &lines);
     let mut placer = Placer::new((f.left + 2.0, f.top + 2.0, f.right() - 2.0, f.bottom() - 2.0));
     for l in &lines {
         placer.avoid_polyline(l);
@@ -418,7 +422,7 @@ struct LegendBox {
 const LEGEND_PAD: f64 = 8.0;
 const LEGEND_SAMPLE: f64 = 30.0;
 
-fn legend_layout(c: &LineChart, f: &Frame) -> Option<LegendBox> {
+fn legend_layout(c: &LineChart, f: &Frame, pts: &[Vec<(f64, f64)>], lines: &[Vec<(f64, f64)>]) -> Option<LegendBox> {
     if c.legend == Legend::None {
         return None;
     }
@@ -438,15 +442,61 @@ fn legend_layout(c: &LineChart, f: &Frame) -> Option<LegendBox> {
     let bw = LEGEND_PAD + LEGEND_SAMPLE + 7.0 + text_w + LEGEND_PAD;
     let bh = LEGEND_PAD * 2.0 + row * entries.len() as f64 - (row - LEGEND_SIZE) + 2.0;
     let inset = 10.0;
-    let bx = match c.legend {
-        Legend::TopLeft | Legend::BottomLeft => f.left + inset,
-        _ => f.right() - inset - bw,
+    let at = |corner: Legend| {
+        let bx = match corner {
+            Legend::TopLeft | Legend::BottomLeft => f.left + inset,
+            _ => f.right() - inset - bw,
+        };
+        let by = match corner {
+            Legend::TopLeft | Legend::TopRight => f.top + inset,
+            _ => f.bottom() - inset - bh,
+        };
+        (bx, by, bx + bw, by + bh)
     };
-    let by = match c.legend {
-        Legend::TopLeft | Legend::TopRight => f.top + inset,
-        _ => f.bottom() - inset - bh,
+    let rect = match c.legend {
+        Legend::Auto => {
+            let corners = [Legend::TopLeft, Legend::TopRight, Legend::BottomLeft, Legend::BottomRight];
+            let marks = drawn_marks(c, f, pts);
+            // `min_by_key` keeps the first of equal counts: the order above breaks ties.
+            let best = corners.into_iter().min_by_key(|&k| covered(at(k), &marks, lines)).unwrap_or(Legend::TopRight);
+            at(best)
+        }
+        corner => at(corner),
     };
-    Some(LegendBox { rect: (bx, by, bx + bw, by + bh), entries })
+    Some(LegendBox { rect, entries })
+}
+
+/// The markers as drawn (pixels, with their radius), for placing the legend off them.
+fn drawn_marks(c: &LineChart, f: &Frame, pts: &[Vec<(f64, f64)>]) -> Vec<(f64, f64, f64)> {
+    let (x0, x1, y0, y1) = f.bounds();
+    let mut out = Vec::new();
+    for (s, points) in c.series.iter().zip(pts) {
+        if !(s.markers || s.style == Style::Points) {
+            continue;
+        }
+        let r = marker_radius(s.width);
+        let inside = |&&(x, y): &&(f64, f64)| x.is_finite() && y.is_finite() && x >= x0 && x <= x1 && y >= y0 && y <= y1;
+        out.extend(points.iter().filter(inside).map(|&(x, y)| (f.px(x), f.py(y), r)));
+    }
+    out
+}
+
+/// How much of the data a box would hide: the markers it touches and the samples, every
+/// 2 px, of the lines that cross it.
+fn covered((x0, y0, x1, y1): (f64, f64, f64, f64), marks: &[(f64, f64, f64)], lines: &[Vec<(f64, f64)>]) -> usize {
+    let touches = |&&(x, y, r): &&(f64, f64, f64)| x + r >= x0 && x - r <= x1 && y + r >= y0 && y - r <= y1;
+    let inside = |(x, y): (f64, f64)| x >= x0 && x <= x1 && y >= y0 && y <= y1;
+    let mut n = marks.iter().filter(touches).count();
+    for line in lines {
+        for w in line.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let steps = ((b.0 - a.0).hypot(b.1 - a.1) / 2.0).ceil().max(1.0) as usize;
+            n += (0..steps)
+                .filter(|&k| inside((a.0 + (b.0 - a.0) * k as f64 / steps as f64, a.1 + (b.1 - a.1) * k as f64 / steps as f64)))
+                .count();
+        }
+    }
+    n
 }
 
 fn draw_legend(svg: &mut Svg, c: &LineChart, l: &LegendBox) {
@@ -491,5 +541,41 @@ mod tests {
         assert_eq!(auto_range([f64::NAN].into_iter()), (0.0, 1.0));
         let (lo, hi) = auto_range([3.0, 3.0].into_iter());
         assert!(lo < 3.0 && hi > 3.0);
+    }
+
+    /// The top left corner of the legend's box in the SVG.
+    fn legend_x(svg: &str) -> (f64, f64) {
+        let at = svg.find("fill=\"#ffffff\" fill-opacity=\"0.9\"").expect("a legend box");
+        let tag = &svg[svg[..at].rfind("<rect").unwrap()..at];
+        let attr = |name: &str| -> f64 {
+            let s = &tag[tag.find(&format!(" {name}=\"")).unwrap() + name.len() + 3..];
+            s[..s.find('"').unwrap()].parse().unwrap()
+        };
+        (attr("x"), attr("y"))
+    }
+
+    fn chart(points: Vec<(f64, f64)>) -> LineChart {
+        LineChart {
+            series: vec![Series { style: Style::Points, ..Series::new("reference", points) }],
+            legend: Legend::Auto,
+            ..LineChart::default()
+        }
+    }
+
+    #[test]
+    fn an_automatic_legend_takes_an_empty_corner() {
+        // Falling from the top left: the top right is free (and first of the free corners).
+        let falling: Vec<(f64, f64)> = (0..20).map(|i| (i as f64, 20.0 - i as f64)).collect();
+        let (x, y) = legend_x(&line_chart_svg(&chart(falling), 800, 500));
+        assert!(x > 400.0 && y < 250.0, "top right: ({x}, {y})");
+        // Rising: the top left is free.
+        let rising: Vec<(f64, f64)> = (0..20).map(|i| (i as f64, i as f64)).collect();
+        let (x, y) = legend_x(&line_chart_svg(&chart(rising), 800, 500));
+        assert!(x < 400.0 && y < 250.0, "top left: ({x}, {y})");
+        // Points along the top and the right edge leave only the bottom left.
+        let mut edge: Vec<(f64, f64)> = (0..=20).map(|i| (i as f64, 20.0)).collect();
+        edge.extend((0..=20).map(|i| (20.0, i as f64)));
+        let (x, y) = legend_x(&line_chart_svg(&chart(edge), 800, 500));
+        assert!(x < 400.0 && y > 250.0, "bottom left: ({x}, {y})");
     }
 }

@@ -201,7 +201,8 @@ pub fn case_svg(c: &CaseResult) -> String {
                         ..Series::new("predicted", q.rows.iter().map(|r| (at(r), r.predicted)).collect())
                     },
                 ],
-                legend: Legend::TopLeft,
+                // Where the data leave room: a falling curve's top left holds its first points.
+                legend: Legend::Auto,
                 ..LineChart::default()
             }
         })
