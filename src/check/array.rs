@@ -421,8 +421,9 @@ impl Builder {
                 _ => unreachable!("checked above"),
             })
             .collect();
-        let (grid, value_dim) =
+        let (mut grid, value_dim) =
             if two { (self.grid(&cols, n, data_args, span)?, dims[2]) } else { (self.line(&cols, n, &data_args[0])?, dims[1]) };
+        grid.written = data_args[..points.len()].iter().all(|a| matches!(a.kind, crate::syntax::ast::ExprKind::Array(_)));
         let axis_dims: Vec<Dim> = dims[..points.len()].to_vec();
         for (k, (p, d)) in points.iter().zip(&axis_dims).enumerate() {
             // An array of points is mapped below, element by element, with the same check.
@@ -452,7 +453,7 @@ impl Builder {
             );
             return None;
         }
-        Some(Grid { xs, ys: Vec::new(), z: cols[1].clone() })
+        Some(Grid { xs, ys: Vec::new(), z: cols[1].clone(), written: false })
     }
 
     /// The grid of a 2-D table given in long form: every (x, y) pair of the grid once.
@@ -494,7 +495,7 @@ impl Builder {
             );
             return None;
         }
-        Some(Grid { xs, ys, z })
+        Some(Grid { xs, ys, z, written: false })
     }
 
     /// One interpolation at scalar point(s): folded when the point is constant, else an op
@@ -517,6 +518,7 @@ impl Builder {
             info,
             x: (g.xs[0], g.xs[g.xs.len() - 1], pts[0].ty.dim().unwrap_or(Dim::NONE)),
             y: y.map(|y| (g.ys[0], g.ys[g.ys.len() - 1], y.ty.dim().unwrap_or(Dim::NONE))),
+            written: g.written,
         };
         if let (Some(x), yc) = (pts[0].const_value(), y.map(|v| v.const_value())) {
             if yc.is_none_or(|c| c.is_some()) {
@@ -550,6 +552,8 @@ struct Grid {
     xs: Vec<f64>,
     ys: Vec<f64>,
     z: Vec<f64>,
+    /// The axes are written in the call (`[0 m/s, 1e6 m/s]`), not read from a table.
+    written: bool,
 }
 
 impl Builder {

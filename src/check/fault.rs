@@ -16,6 +16,9 @@ pub struct InterpSite {
     pub info: u32,
     pub x: (f64, f64, Dim),
     pub y: Option<(f64, f64, Dim)>,
+    /// The table's axes are written in the call: its range is a limit set on purpose (a
+    /// module's check of an input), not data to extend.
+    pub written: bool,
 }
 
 /// A site and the stages through which its model was inlined, innermost first (`model`
@@ -86,8 +89,14 @@ pub fn outside_table(s: &InterpSite, code: f64, at: f64, when: &str) -> Diagnost
     let ((lo, hi, dim), axis) = if code >= 3.0 { (s.y.expect("a 2-D table"), "second") } else { (s.x, "first") };
     let with = |v: f64| if dim.is_none() { shortest(v) } else { format!("{} {dim}", shortest(v)) };
     let side = if code == 1.0 || code == 3.0 { "below" } else { "above" };
-    Diagnostic::error("E0485", format!("interpolation outside its table {when}"))
-        .at(s.span)
-        .label(format!("the {axis} coordinate is {}, {side} the table's range {} to {}", with(at), with(lo), with(hi)))
-        .hint("extend the table, or clamp the point explicitly: `interp(clamp(x, xs[0], xs[len(xs) - 1]), xs, ys)`")
+    let d = Diagnostic::error("E0485", format!("interpolation outside its table {when}")).at(s.span).label(format!(
+        "the {axis} coordinate is {}, {side} the table's range {} to {}",
+        with(at),
+        with(lo),
+        with(hi)
+    ));
+    if s.written {
+        return d.hint("this table's range is written on the line, a limit set on purpose (in a module, a check of its input: the comment on the line says why); change the input, or widen the range if the limit is yours");
+    }
+    d.hint("extend the table, or clamp the point explicitly: `interp(clamp(x, xs[0], xs[len(xs) - 1]), xs, ys)`")
 }
