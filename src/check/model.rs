@@ -173,7 +173,7 @@ pub fn inline(
     }
     m.unassigned_outputs();
     if used {
-        m.b.note_stages_on(first_diag, model.span);
+        m.b.note_stages_on(first_diag, at);
     }
     // A failure inside the model at run time names the stage that used it, also for the
     // sites of earlier solves that a shared solve of this model's code reused.

@@ -59,16 +59,17 @@ impl Builder {
         d
     }
 
-    /// The stage notes on each diagnostic from `first` on whose place is in the model at
-    /// `model` (not on the stage's bindings, which the user sees where they are): an error
-    /// on a module's line says which stage, and where, used the module. An inner model's
-    /// diagnostics already have the whole chain from its own inlining. E0457 names its
-    /// chain of models in its message, and a runaway expansion would list hundreds.
-    pub(super) fn note_stages_on(&mut self, first: usize, model: Span) {
+    /// The stage notes on each diagnostic from `first` on that is not on the stage at
+    /// `stage` itself (its bindings, an input it does not bind: the user sees those where
+    /// they are): an error on a module's line, or in a function the module calls, says
+    /// which stage, and where, used the module. An inner model's diagnostics already have
+    /// the whole chain from its own inlining. E0457 names its chain of models in its
+    /// message, and a runaway expansion would list hundreds.
+    pub(super) fn note_stages_on(&mut self, first: usize, stage: Span) {
         let notes = self.stage_notes();
         for d in &mut self.diags[first..] {
             let Some(at) = d.span.filter(|_| d.code != "E0457") else { continue };
-            if at.file != model.file || at.start < model.start || at.end > model.end {
+            if at.file == stage.file && at.start >= stage.start && at.end <= stage.end {
                 continue;
             }
             for n in &notes {
