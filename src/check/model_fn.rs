@@ -18,6 +18,9 @@ pub struct ModelFn {
     inputs: Vec<u32>,
     /// (output name, slot), in declaration order.
     pub outputs: Vec<(String, u32)>,
+    /// (requirement name, slot: 1 while it holds), in declaration order, a nested model's
+    /// named by its stage (`rotor.tip_mach`).
+    pub requirements: Vec<(String, u32)>,
     atmospheres: Vec<Atmosphere>,
     /// The solves and interpolations that can fail at run time, with their status slots.
     fault_sites: Vec<crate::check::fault::FaultSite>,
@@ -97,7 +100,10 @@ impl ModelFn {
             binds.push((name.clone(), v));
         }
         let outs = model::inline(&mut b, model, &binds, model.id.span, &HashMap::new());
+        // A warning (a requirement false at every point) is the verdict's to tell.
+        b.diags.retain(|d| d.severity == crate::diag::Severity::Error);
         let Some(outs) = outs.filter(|_| b.diags.is_empty()) else { return Err(b.diags) };
+        let requirements = std::mem::take(&mut b.model_requires).into_iter().map(|r| (r.name, r.slot)).collect();
         let mut outputs = Vec::new();
         for m in &model.members {
             if let ModelMember::Output { name, .. } = m {
@@ -124,6 +130,7 @@ impl ModelFn {
             code: Code::with_tables(design, b.code_tables()),
             inputs: slots,
             outputs,
+            requirements,
             fault_sites: std::mem::take(&mut b.fault_sites),
             atmospheres: b.atmospheres,
         })
@@ -144,7 +151,9 @@ impl ModelFn {
         })
     }
 
-    /// The outputs (SI, declaration order) at the given input values (SI).
+    /// The outputs (SI, declaration order) at the given input values (SI), then each
+    /// requirement's verdict (1 while it holds, else 0), in declaration order: one run gives
+    /// both, so a caller that reads only the outputs zips them with `outputs`.
     pub fn eval(&self, x: &[f64], scratch: &mut Vec<f64>) -> Vec<f64> {
         scratch.clear();
         scratch.extend_from_slice(&self.init);
@@ -152,14 +161,14 @@ impl ModelFn {
             scratch[*s as usize] = *v;
         }
         self.code.run(scratch, &self.atmospheres);
-        self.outputs.iter().map(|(_, s)| scratch[*s as usize]).collect()
+        self.outputs.iter().chain(&self.requirements).map(|(_, s)| scratch[*s as usize]).collect()
     }
 
     pub fn output(&self, name: &str) -> Option<usize> {
         self.outputs.iter().position(|(n, _)| n == name)
     }
 
-    /// The outputs (SI, declaration order) for [`LANES`] input points at once: `x[i]` holds
+    /// The outputs (SI, declaration order) and verdicts for [`LANES`] input points at once: `x[i]` holds
     /// input `i` of every lane. Each lane gets exactly the bits [`ModelFn::eval`] gives it
     /// (the same ops in the same order, `vm::Code::run_lanes`).
     pub fn eval_lanes(&self, x: &[Lane], scratch: &mut Vec<Lane>) -> Vec<Lane> {
@@ -169,6 +178,6 @@ impl ModelFn {
             scratch[*s as usize] = *v;
         }
         self.code.run_lanes(scratch, &self.atmospheres);
-        self.outputs.iter().map(|(_, s)| scratch[*s as usize]).collect()
+        self.outputs.iter().chain(&self.requirements).map(|(_, s)| scratch[*s as usize]).collect()
     }
 }

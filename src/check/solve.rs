@@ -59,6 +59,27 @@ impl Builder {
         d
     }
 
+    /// The stage notes on each diagnostic from `first` on that is not on the stage at
+    /// `stage` itself (its bindings, an input it does not bind: the user sees those where
+    /// they are): an error on a module's line, or in a function the module calls, says
+    /// which stage, and where, used the module. An inner model's diagnostics already have
+    /// the whole chain from its own inlining. E0457 names its chain of models in its
+    /// message, and a runaway expansion would list hundreds.
+    pub(super) fn note_stages_on(&mut self, first: usize, stage: Span) {
+        let notes = self.stage_notes();
+        for d in &mut self.diags[first..] {
+            let Some(at) = d.span.filter(|_| d.code != "E0457") else { continue };
+            if at.file == stage.file && at.start >= stage.start && at.end <= stage.end {
+                continue;
+            }
+            for n in &notes {
+                if !d.notes.contains(n) {
+                    d.notes.push(n.clone());
+                }
+            }
+        }
+    }
+
     /// What the names of a solve's equation resolve to besides its scope's values: the
     /// functions, tables and atmospheres by name. A model inlined inside another sees that
     /// model's functions and tables too, so the same equation in the same place may call
