@@ -130,7 +130,7 @@ struct Section {
     cd: L8,
 }
 
-fn section(s: &Station, phi: &L8) -> Section {
+fn section(s: &Station, phi: &L8, omega: &L8) -> Section {
     let (xs, cls, cds) = &s.polar;
     let mut q = Section { sin: [0.0; LANES], cos: [0.0; LANES], f: [0.0; LANES], cl: [0.0; LANES], cd: [0.0; LANES] };
     for (l, p) in phi.iter().enumerate() {
@@ -139,7 +139,9 @@ fn section(s: &Station, phi: &L8) -> Section {
         let tip = 2.0 / PI * (-B / 2.0 * (R_TIP - s.r).max(0.0) / (s.r * q.sin[l])).exp().acos();
         let hub = 2.0 / PI * (-B / 2.0 * (s.r - R_HUB).max(0.0) / (R_HUB * q.sin[l])).exp().acos();
         q.f[l] = tip * hub;
-        q.cl[l] = interp(xs, cls, s.theta - p);
+        // Prandtl-Glauert at the swirl-free section speed, as in `hand`.
+        let mach = (omega[l] * s.r / p.cos() / A).min(0.95);
+        q.cl[l] = interp(xs, cls, s.theta - p) / (1.0 - mach * mach).sqrt();
         q.cd[l] = interp(xs, cds, s.theta - p);
     }
     q
@@ -165,7 +167,7 @@ fn hand_lanes(stations: &[Station], omega: &L8) -> (L8, L8) {
         }
         let hi = (s.theta + 0.35).min(1.5);
         let phi = brent_lanes(lo, hi, |phi| {
-            let q = section(s, phi);
+            let q = section(s, phi, omega);
             let k1 = swirl_lanes(s, &q);
             let mut res = [0.0; LANES];
             for l in 0..LANES {
@@ -174,7 +176,7 @@ fn hand_lanes(stations: &[Station], omega: &L8) -> (L8, L8) {
             }
             res
         });
-        let q = section(s, &phi);
+        let q = section(s, &phi, omega);
         let k1 = swirl_lanes(s, &q);
         for l in 0..LANES {
             let u_t = omega[l] * s.r / k1[l];

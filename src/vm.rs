@@ -122,9 +122,11 @@ pub struct Tables {
 /// point in `info`, so the run reports where it left the table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Interp {
-    pub xs: Vec<f64>,
-    pub ys: Vec<f64>,
-    pub z: Vec<f64>,
+    /// Shared between interpolations of the same table (a rotor's stations all read one
+    /// polar): one copy stays in the cache where one per station did not.
+    pub xs: std::sync::Arc<[f64]>,
+    pub ys: std::sync::Arc<[f64]>,
+    pub z: std::sync::Arc<[f64]>,
     pub x: u32,
     pub y: Option<u32>,
     pub status: u32,
@@ -138,7 +140,12 @@ impl Interp {
 
     /// The value at (x, y), or the status code and the coordinate that left the table.
     pub fn at(&self, x: f64, y: f64) -> Result<f64, (f64, f64)> {
-        let (i, fx) = segment(&self.xs, x).map_err(|c| (c, x))?;
+        self.at_segment(segment(&self.xs, x), x, y)
+    }
+
+    /// [`Interp::at`] with x's segment found.
+    fn at_segment(&self, sx: Result<(usize, f64), f64>, x: f64, y: f64) -> Result<f64, (f64, f64)> {
+        let (i, fx) = sx.map_err(|c| (c, x))?;
         if self.ys.is_empty() {
             return Ok(lerp(self.z[i], self.z[i + 1], fx));
         }
@@ -162,20 +169,58 @@ impl Interp {
     /// Runs the op on `get`'s slots: (value, status, info).
     fn eval(&self, get: impl Fn(u32) -> f64) -> (f64, f64, f64) {
         let (x, y) = (get(self.x), self.y.map_or(0.0, &get));
+        Self::outcome(x, y, || self.at(x, y))
+    }
+
+    /// [`Interp::eval`] in every lane: (values, statuses, infos). The x searches of the
+    /// lanes run side by side ([`partition_lanes`]): one search is a chain of dependent
+    /// loads, and a rotor's polar look-ups were half its time one lane after the other.
+    fn eval_lanes(&self, get: impl Fn(u32) -> Lane) -> (Lane, Lane, Lane) {
+        let (x, y) = (get(self.x), self.y.map_or([0.0; LANES], &get));
+        let pp = partition_lanes(&self.xs, &x);
+        let (mut v, mut status, mut info) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for l in 0..LANES {
+            (v[l], status[l], info[l]) = Self::outcome(x[l], y[l], || self.at_segment(segment_of(&self.xs, x[l], pp[l]), x[l], y[l]));
+        }
+        (v, status, info)
+    }
+
+    fn outcome(x: f64, y: f64, at: impl FnOnce() -> Result<f64, (f64, f64)>) -> (f64, f64, f64) {
         if x.is_nan() || y.is_nan() {
             // A NaN coordinate came from elsewhere (and is traced there), not from the table.
             return (f64::NAN, 0.0, 0.0);
         }
-        match self.at(x, y) {
+        match at() {
             Ok(v) => (v, 0.0, 0.0),
             Err((code, at)) => (f64::NAN, code, at),
         }
     }
 }
 
+/// `xs.partition_point(|&v| v <= x)` for every lane's x, the searches interleaved. The
+/// partition point of a sorted `xs` is unique, so any search finds the same index.
+fn partition_lanes(xs: &[f64], x: &Lane) -> [usize; LANES] {
+    let mut base = [0usize; LANES];
+    let mut size = xs.len();
+    while size > 1 {
+        let half = size / 2;
+        for (b, &xl) in base.iter_mut().zip(x) {
+            let mid = *b + half;
+            *b = if xs[mid] <= xl { mid } else { *b };
+        }
+        size -= half;
+    }
+    std::array::from_fn(|l| if xs.is_empty() { 0 } else { base[l] + usize::from(xs[base[l]] <= x[l]) })
+}
+
 /// The segment of the increasing `xs` holding `x` and the fraction along it; Err(1.0) below
 /// the first point, Err(2.0) above the last.
 fn segment(xs: &[f64], x: f64) -> Result<(usize, f64), f64> {
+    segment_of(xs, x, xs.partition_point(|&v| v <= x))
+}
+
+/// [`segment`] given `pp`, the partition point of `v <= x` in `xs`.
+fn segment_of(xs: &[f64], x: f64, pp: usize) -> Result<(usize, f64), f64> {
     let n = xs.len();
     if x < xs[0] {
         return Err(1.0);
@@ -184,7 +229,7 @@ fn segment(xs: &[f64], x: f64) -> Result<(usize, f64), f64> {
         return Err(2.0);
     }
     // The last point at or below x, kept inside so the segment has a right end.
-    let i = xs.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
+    let i = pp.saturating_sub(1).min(n - 2);
     Ok((i, (x - xs[i]) / (xs[i + 1] - xs[i])))
 }
 
@@ -695,10 +740,7 @@ pub(crate) unsafe fn rare_op_lanes(op: &Op, t: &Tables, s: *mut Lane, atmosphere
         }
         Op::Interp(i, d) => {
             let ip = &t.interps[i as usize];
-            let (mut v, mut status, mut at) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-            for l in 0..LANES {
-                (v[l], status[l], at[l]) = ip.eval(|k| get(k)[l]);
-            }
+            let (v, status, at) = ip.eval_lanes(get);
             set(ip.status, status);
             set(ip.info, at);
             set(d, v);
@@ -1306,6 +1348,46 @@ mod tests {
         assert_eq!(sind(-1e21), sind(-280.0));
         assert_eq!(cosd(1e300), cosd(1e300 % 360.0));
         assert!((sind(1e17) - sind(1e17 % 360.0)).abs() < 1e-15);
+    }
+
+    /// The side-by-side searches of lanes find the segments one search finds: knots, points
+    /// between, both ends, outside, NaN, repeated knots, tables of 2 to 40 points, 2-D.
+    #[test]
+    fn interpolation_in_lanes_gives_each_lane_the_scalar_bits() {
+        for n in [2usize, 3, 5, 17, 40] {
+            let mut xs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).powf(1.3) - 3.0).collect();
+            if n > 4 {
+                xs[3] = xs[2];
+            }
+            let z: Vec<f64> = (0..2 * n).map(|i| (i as f64 * 1.37).sin()).collect();
+            let probes: Vec<f64> = xs
+                .iter()
+                .flat_map(|&x| [x, x + 1e-3, x - 1e-12])
+                .chain([xs[0] - 1.0, xs[n - 1] + 1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0])
+                .collect();
+            for ys in [vec![], vec![0.5], vec![0.0, 1.0]] {
+                let ip = Interp {
+                    xs: xs.clone().into(),
+                    ys: ys.clone().into(),
+                    z: z[..n * ys.len().max(1)].into(),
+                    x: 0,
+                    y: Some(1),
+                    status: 2,
+                    info: 3,
+                };
+                for chunk in probes.chunks(LANES) {
+                    let mut x = [0.0; LANES];
+                    x[..chunk.len()].copy_from_slice(chunk);
+                    let y: Lane = std::array::from_fn(|l| [0.5, 0.25, 1.5, f64::NAN][l % 4]);
+                    let (v, st, at) = ip.eval_lanes(|k| if k == 0 { x } else { y });
+                    for l in 0..LANES {
+                        let (v1, s1, a1) = ip.eval(|k| if k == 0 { x[l] } else { y[l] });
+                        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+                        assert!(same(v[l], v1) && same(st[l], s1) && same(at[l], a1), "n {n}, ys {ys:?}, x {}", x[l]);
+                    }
+                }
+            }
+        }
     }
 
     #[test]

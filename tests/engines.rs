@@ -221,8 +221,8 @@ impl Builder {
                     let (status, info, d) = (b.fresh(), b.fresh(), b.fresh());
                     let (xs, ys) = (vec![-1e3, -1.0, 0.0, 0.5, 2.0, 1e3], y.map_or_else(Vec::new, |_| vec![-5.0, 0.0, 5.0]));
                     let n = xs.len() * ys.len().max(1);
-                    let z = (0..n).map(|i| (i as f64 * 0.37).sin() * 3.0).collect();
-                    b.tables.interps.push(Interp { xs, ys, z, x, y, status, info });
+                    let z: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() * 3.0).collect();
+                    b.tables.interps.push(Interp { xs: xs.into(), ys: ys.into(), z: z.into(), x, y, status, info });
                     ops.push(Op::Interp(b.tables.interps.len() as u32 - 1, d));
                 }
                 Gen::Solve { newton, a, b: rhs, extra, nested } => {
@@ -512,7 +512,15 @@ fn long_lists_run_in_chunks_with_the_same_bits() {
     last += 5;
     let tables = Tables {
         solves: Vec::new(),
-        interps: vec![Interp { xs: vec![0.0, 1.0, 2.0], ys: vec![], z: vec![0.0, 500.0, 900.0], x: 1, y: None, status, info }],
+        interps: vec![Interp {
+            xs: vec![0.0, 1.0, 2.0].into(),
+            ys: Vec::new().into(),
+            z: vec![0.0, 500.0, 900.0].into(),
+            x: 1,
+            y: None,
+            status,
+            info,
+        }],
     };
     let t = Arc::new(tables);
     let lane_code = Code::with_tables(ops.clone(), Arc::clone(&t));

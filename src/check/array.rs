@@ -503,10 +503,16 @@ impl Builder {
     fn interp_point(&mut self, g: &Grid, pts: &[Val], dim: Dim, span: Span) -> Option<Val> {
         let ty = Ty::Num(dim);
         let y = pts.get(1).copied();
+        // The same data as an earlier interpolation's is that one's, shared.
+        let shared = |pick: fn(&crate::vm::Interp) -> &std::sync::Arc<[f64]>, data: &[f64]| -> std::sync::Arc<[f64]> {
+            let earlier = self.tables.interps.iter().rev().map(pick).find(|d| d.len() == data.len() && d[..] == *data);
+            earlier.map_or_else(|| data.into(), std::sync::Arc::clone)
+        };
+        let (gx, gy, gz) = (shared(|i| &i.xs, &g.xs), shared(|i| &i.ys, &g.ys), shared(|i| &i.z, &g.z));
         let spec = |x: u32, y: Option<u32>, status: u32, info: u32| crate::vm::Interp {
-            xs: g.xs.clone(),
-            ys: g.ys.clone(),
-            z: g.z.clone(),
+            xs: std::sync::Arc::clone(&gx),
+            ys: std::sync::Arc::clone(&gy),
+            z: std::sync::Arc::clone(&gz),
             x,
             y,
             status,

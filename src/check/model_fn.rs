@@ -125,13 +125,22 @@ impl ModelFn {
         }
         let [design, leg, step] = std::mem::take(&mut b.code);
         debug_assert!(leg.is_empty() && step.is_empty());
+        // What a caller reads of the slots: outputs, verdicts, and the faults' status and
+        // numbers (`fault`); compiled code need not compute or store anything else.
+        let fault_sites = std::mem::take(&mut b.fault_sites);
+        let read: std::collections::HashSet<u32> = outputs
+            .iter()
+            .chain(&requirements)
+            .map(|(_, s)| *s)
+            .chain(fault_sites.iter().flat_map(|f| std::iter::once(f.status()).chain(f.info())))
+            .collect();
         Ok(ModelFn {
             init: b.init.clone(),
-            code: Code::with_tables(design, b.code_tables()),
+            code: Code::with_tables(design, b.code_tables()).keeping(read),
             inputs: slots,
             outputs,
             requirements,
-            fault_sites: std::mem::take(&mut b.fault_sites),
+            fault_sites,
             atmospheres: b.atmospheres,
         })
     }

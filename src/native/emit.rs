@@ -40,26 +40,23 @@ impl<'m> Unit<'m> {
             return None;
         }
         let elide = outside.map(|o| liveness::temporaries(ops, tables, self.shape, o)).unwrap_or_default();
+        let dead = outside.map_or_else(|| vec![false; ops.len()], |o| liveness::dead(ops, tables, o));
         let mut ids = Vec::new();
-        for (k, chunk) in ops.chunks(CHUNK).enumerate() {
+        for (k, (chunk, dead)) in ops.chunks(CHUNK).zip(dead.chunks(CHUNK)).enumerate() {
             // A register form at a chunk's start reads the slot the op before it wrote.
             let prev = (k > 0).then(|| ops[k * CHUNK - 1].dst());
-            ids.push(self.function(chunk, prev, tables, &elide)?);
+            ids.push(self.function(chunk, dead, prev, tables, &elide)?);
         }
         Some(ids)
     }
 
-    fn function(&mut self, ops: &[Op], prev: Option<u32>, tables: &Tables, elide: &HashSet<u32>) -> Option<FuncId> {
+    fn function(&mut self, ops: &[Op], dead: &[bool], prev: Option<u32>, tables: &Tables, elide: &HashSet<u32>) -> Option<FuncId> {
         let shape = self.shape;
         self.define(&[], None, |b, params, ptr| {
             let (s, cx) = (params[0], params[1]);
             let written: HashSet<u32> = ops.iter().flat_map(|op| liveness::clobbers(op, tables)).collect();
             let mut e = Emitter::new(b, shape, s, cx, ptr, elide, written);
-            let mut prev = prev;
-            for op in ops {
-                e.op(op, prev, tables);
-                prev = Some(op.dst());
-            }
+            e.ops(ops, dead, prev, tables);
             b.ins().return_(&[]);
         })
     }
@@ -460,8 +457,18 @@ impl<'a, 'b> Emitter<'a, 'b> {
         self.set(d, v);
     }
 
+    /// The ops not `dead`, in order; `prev` is the slot written before the first.
+    pub(super) fn ops(&mut self, ops: &[Op], dead: &[bool], mut prev: Option<u32>, tables: &Tables) {
+        for (op, &dead) in ops.iter().zip(dead) {
+            if !dead {
+                self.op(op, prev, tables);
+            }
+            prev = Some(op.dst());
+        }
+    }
+
     /// One op; `prev` is the slot the op before it wrote (the register forms read it).
-    pub(super) fn op(&mut self, op: &Op, prev: Option<u32>, tables: &Tables) {
+    fn op(&mut self, op: &Op, prev: Option<u32>, tables: &Tables) {
         let r = || prev.expect("a register form is never the first op (Code::with_tables)");
         match *op {
             Op::Add(d, a, c) => self.bin(Bin::Add, d, a, c),

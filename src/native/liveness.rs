@@ -78,3 +78,42 @@ pub fn clobbers(op: &Op, t: &Tables) -> Vec<u32> {
     }
     out
 }
+
+/// The ops of `ops` whose results nothing reads, given the slots read outside them: they
+/// need not run at all. An `if` whose condition folds still has both arms compiled (the
+/// choice is made after the arms), and a BEM rotor's unused windmill branch was 30 of 75
+/// ops an inflow iteration. Solves and interpolations always run: their status is the
+/// fault a run reports, on either engine.
+pub fn dead(ops: &[Op], t: &Tables, outside: &HashSet<u32>) -> Vec<bool> {
+    let written: HashSet<u32> = ops.iter().flat_map(|op| vm::writes(op, t)).collect();
+    let mut needed = outside.clone();
+    loop {
+        let (dead, live_in) = backward(ops, t, &needed);
+        // A slot read before the list writes it holds the previous run's value (a list runs
+        // again, every step): the list's last write of it is needed.
+        let more: Vec<u32> = live_in.into_iter().filter(|s| written.contains(s) && !needed.contains(s)).collect();
+        if more.is_empty() {
+            return dead;
+        }
+        needed.extend(more);
+    }
+}
+
+/// Backward liveness from `needed`: which ops are dead, and the slots live on entry.
+fn backward(ops: &[Op], t: &Tables, needed: &HashSet<u32>) -> (Vec<bool>, HashSet<u32>) {
+    let mut live = needed.clone();
+    let mut dead = vec![false; ops.len()];
+    for (i, op) in ops.iter().enumerate().rev() {
+        let w = vm::writes(op, t);
+        if !matches!(op, Op::Solve(..) | Op::Interp(..)) && !w.iter().any(|s| live.contains(s)) {
+            dead[i] = true;
+            continue;
+        }
+        for s in &w {
+            live.remove(s);
+        }
+        let prev = i.checked_sub(1).map(|j| ops[j].dst());
+        live.extend(reads(op, prev, t));
+    }
+    (dead, live)
+}

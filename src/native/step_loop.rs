@@ -35,6 +35,19 @@ impl Unit<'_> {
         written.extend(&states);
         let shape = self.shape();
         let elide = outside.map(|o| liveness::temporaries(ops, tables, shape, o)).unwrap_or_default();
+        // What the loop itself reads after the step code is needed as much as what is read
+        // outside.
+        let dead = outside.map_or_else(
+            || vec![false; ops.len()],
+            |o| {
+                let mut needed = o.clone();
+                needed.extend(spec.rates.iter().flat_map(|&(s, r, _)| [s, r]));
+                needed.extend(spec.bounded.iter().flat_map(|&(s, l, h)| [s, l, h]));
+                needed.extend(spec.every.iter().map(|e| e.0));
+                needed.extend(spec.stop_if_zero.iter().chain(&spec.stop_if_positive));
+                liveness::dead(ops, tables, &needed)
+            },
+        );
         self.define(&[types::I64, types::F64, types::I64], Some(types::I64), |b, params, ptr| {
             let (s, cx, n, h, acc) = (params[0], params[1], params[2], params[3], params[4]);
             let head = b.create_block();
@@ -59,11 +72,7 @@ impl Unit<'_> {
             let hp = e.b.block_params(head).to_vec();
             let k = hp[0];
             e.reset(states.iter().enumerate().map(|(i, &st)| (st, hp[1 + i * parts..1 + (i + 1) * parts].to_vec())));
-            let mut prev = None;
-            for op in ops {
-                e.op(op, prev, tables);
-                prev = Some(op.dst());
-            }
+            e.ops(ops, &dead, None, tables);
             match e.stops(spec) {
                 Some(stop) => {
                     e.b.ins().brif(stop, exit, &[BlockArg::Value(k)], body, &[]);
