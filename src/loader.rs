@@ -560,6 +560,7 @@ impl<'a> Loader<'a> {
                 push_unique(&mut self.world.pipelines, &mut self.world.index.pipelines, x, |x| &x.name, "pipeline", fid, &mut self.errors)
             }
             ast::Item::Sweep(x) => {
+                self.read_vary_tables(&x, fid);
                 push_unique(&mut self.world.sweeps, &mut self.world.index.sweeps, *x, |x| &x.name, "sweep", fid, &mut self.errors)
             }
             ast::Item::Study(x) => {
@@ -577,6 +578,22 @@ impl<'a> Loader<'a> {
         for (_, e) in &st.bindings {
             if let ast::ExprKind::Text(s) = &e.kind {
                 self.read_bound(s, s.value.contains("{}"), fid);
+            }
+        }
+    }
+
+    /// The tables a sweep's `vary stage.input = ["a.csv", ...]` names, relative to the
+    /// sweep's file as a stage's binding is to its own: each level is a binding of its own
+    /// compiled variant. Only the checker knows whether the input takes a table; a path level
+    /// of a number is refused there.
+    fn read_vary_tables(&mut self, sw: &ast::Sweep, fid: FileId) {
+        for v in sw.vary.iter().filter(|v| v.name.name.contains('.')) {
+            if let ast::Levels::List(items) = &v.levels {
+                for e in items {
+                    if let ast::ExprKind::Text(s) = &e.kind {
+                        self.read_bound(s, s.value.contains("{}"), fid);
+                    }
+                }
             }
         }
     }

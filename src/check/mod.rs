@@ -40,6 +40,7 @@ pub mod solve;
 pub mod study;
 pub mod sweep;
 mod table_value;
+pub mod variant;
 
 pub use expr::Departure;
 pub use mission::{LegData, MissionData};

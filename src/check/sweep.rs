@@ -12,7 +12,8 @@ use std::collections::{HashMap, HashSet};
 use crate::check::expr::{closest, fits, show_ty, Builder, Operand, Scope, Ty, Val, Var};
 use crate::check::geometry::{self, GeometryDef};
 use crate::check::mission::{integrator_step, MissionData};
-use crate::check::pipeline::{self, Program};
+use crate::check::pipeline::Program;
+use crate::check::variant::{self, Target, Variant};
 use crate::check::{si_label, source_text, table_path, Context};
 use crate::diag::Diagnostic;
 use crate::syntax::ast::{self, Expr, ExprKind, Sample};
@@ -83,6 +84,8 @@ pub struct VarySpec {
     pub scale: f64,
     pub offset: f64,
     pub unit: String,
+    /// A table input or a stage's count: its levels pick the point's program.
+    pub variant: Option<Variant>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -107,7 +110,13 @@ pub struct SweepPlan {
     pub name: String,
     pub title: String,
     pub step: f64,
+    /// The pipeline compiled with the first level of every variant (the only program of a
+    /// sweep without variants); `variant_programs` are the other combinations, in order.
     pub program: Program,
+    pub variant_programs: Vec<Program>,
+    /// The position in a point's values of each of the program's design inputs (the
+    /// varied numbers; variants are not inputs of the program).
+    pub inputs: Vec<usize>,
     pub missions: Vec<MissionData>,
     pub vary: Vec<VarySpec>,
     pub sampling: Sampling,
@@ -158,15 +167,18 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<SweepPlan> {
         return None;
     }
     let points = count_points(cx, sw, &vary, sampling)?;
-    let names: Vec<String> = vary.iter().map(|v| v.name.clone()).collect();
+    let programs = variant::count_programs(&mut b, sw, &vary);
+    cx.absorb(std::mem::take(&mut b.diags), std::mem::take(&mut b.departures));
+    let inputs: Vec<usize> = (0..vary.len()).filter(|k| vary[*k].variant.is_none()).collect();
+    let names: Vec<String> = inputs.iter().map(|k| vary[*k].name.clone()).collect();
     let runs_over: Vec<&MissionData> = missions.iter().collect();
-    let compiled = pipeline::compile_for(cx, pipe, &geo, &names, &runs_over);
-    cx.absorb(compiled.diags, compiled.departures);
-    let mut program = compiled.program?;
+    let mut programs = variant::compile_all(cx, pipe, &geo, &names, &runs_over, &vary, programs?)?.into_iter();
+    let Some(mut program) = programs.next() else { return None };
     program.rk4 = sw.rk4;
-    let post_inputs: Vec<Option<u32>> = names
+    let variant_programs: Vec<Program> = programs.map(|p| Program { rk4: sw.rk4, ..p }).collect();
+    let post_inputs: Vec<Option<u32>> = vary
         .iter()
-        .map(|n| match params.get(n).map(|v| v.op) {
+        .map(|v| match params.get(&v.name).map(|v| v.op) {
             Some(Operand::Slot(s)) => Some(s),
             _ => None, // a model parameter: not part of the geometry
         })
@@ -184,6 +196,8 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<SweepPlan> {
         title: sw.title.as_ref().map(|t| t.value.clone()).unwrap_or_default(),
         step,
         program,
+        variant_programs,
+        inputs,
         missions,
         vary,
         sampling,
@@ -296,6 +310,20 @@ fn vary_specs(
     let mut varied: HashSet<&str> = HashSet::new();
     for v in &sw.vary {
         let dim = if let Some((stage, input)) = v.name.name.split_once('.') {
+            if let Some(t) = variant::target(cx, pipe, stage, input) {
+                let spec = match t {
+                    Target::Table(ti) => variant::table_levels(b, v, stage, ti),
+                    Target::Count => variant::count_levels(b, v, stage),
+                };
+                if let Some(spec) = spec {
+                    if varied.insert(&v.name.name) {
+                        vary.push(spec);
+                    } else {
+                        b.error(Diagnostic::error("E0613", format!("`{}` is varied twice", v.name.name)).at(v.name.span));
+                    }
+                }
+                continue;
+            }
             // A model parameter: an unbound input with a default of one of the stages.
             match model_parameter_dim(cx, pipe, stage, input) {
                 Ok(d) => d,
@@ -303,7 +331,7 @@ fn vary_specs(
                     b.error(
                         Diagnostic::error("E0619", msg)
                             .at(v.name.span)
-                            .hint("`vary STAGE.INPUT` needs a stage of the pipeline whose model input has a default and is not bound"),
+                            .hint("`vary STAGE.INPUT` needs a stage of the pipeline and a number input of its model with a default that the stage does not bind, a table input, or `count` of a stage of N copies (`stage rotors = 4 x ...`)"),
                     );
                     continue;
                 }
@@ -327,6 +355,14 @@ fn vary_specs(
                 _ => Dim::NONE,
             }
         };
+        if let Some(e) = path_level(&v.levels) {
+            b.error(
+                Diagnostic::error("E0790", format!("`{}` is a number; this level is a path", v.name.name))
+                    .at(e.span)
+                    .hint("a list of paths varies a table input of a stage (`vary rotor.blade = [\"a.csv\", \"b.csv\"]`)"),
+            );
+            continue;
+        }
         let display = match &v.unit {
             Some(u) => match b.unit(u) {
                 Some(un) if un.dim == dim => Some((un, source_text(cx.world, u.span))),
@@ -348,20 +384,28 @@ fn vary_specs(
             Some((un, t)) => (un.scale, un.offset, t),
             None => (1.0, 0.0, si_label(&dim)),
         };
-        vary.push(VarySpec { name: v.name.name.clone(), levels, scale, offset, unit });
+        vary.push(VarySpec { name: v.name.name.clone(), levels, scale, offset, unit, variant: None });
     }
     vary
 }
 
+/// A path among a list of levels, if any (only a table input's levels are paths).
+fn path_level(levels: &ast::Levels) -> Option<&Expr> {
+    match levels {
+        ast::Levels::List(items) => items.iter().find(|e| matches!(e.kind, ExprKind::Text(_))),
+        ast::Levels::Call(_) => None,
+    }
+}
+
 /// Checks the levels of one `vary` against its dimension and display unit.
-struct LevelChecker<'a> {
-    name: &'a str,
-    dim: Dim,
-    display: Option<&'a (Unit, String)>,
+pub(super) struct LevelChecker<'a> {
+    pub(super) name: &'a str,
+    pub(super) dim: Dim,
+    pub(super) display: Option<&'a (Unit, String)>,
 }
 
 impl LevelChecker<'_> {
-    fn levels(&self, b: &mut Builder, levels: &ast::Levels) -> Option<Levels> {
+    pub(super) fn levels(&self, b: &mut Builder, levels: &ast::Levels) -> Option<Levels> {
         match levels {
             ast::Levels::List(items) => {
                 let mut out = Vec::with_capacity(items.len());

@@ -6,6 +6,7 @@
 //! written in index order, so any thread count, `--shard` split or `--resume` produces the
 //! same bytes.
 
+use crate::check::pipeline::Program;
 use crate::check::sweep::SweepPlan;
 use crate::exec::Violation;
 use crate::vm::{Lane, LANES};
@@ -48,9 +49,32 @@ impl<'a> Evaluator<'a> {
 
     /// Evaluates up to `LANES` points given by their varied values (SI), one lane each; the
     /// rows carry the given indices. Each row is bit-identical to [`Evaluator::eval_values`].
+    /// Points of different variants run as separate lane batches, each with its program
+    /// (a lane's bits do not depend on the other lanes), and come back in the given order.
     pub fn eval_lanes(&mut self, points: &[(u64, Vec<f64>)]) -> Vec<PointRow> {
-        let p = self.plan;
         assert!(!points.is_empty() && points.len() <= LANES, "1 to {LANES} points per lane batch");
+        if self.plan.variant_programs.is_empty() {
+            return self.eval_program_lanes(&self.plan.program, points);
+        }
+        let variants: Vec<usize> = points.iter().map(|(_, v)| self.plan.variant_of(v)).collect();
+        let mut rows: Vec<Option<PointRow>> = vec![None; points.len()];
+        for (i, v) in variants.iter().enumerate() {
+            if rows[i].is_some() {
+                continue;
+            }
+            let group: Vec<usize> = (i..points.len()).filter(|j| variants[*j] == *v).collect();
+            let batch: Vec<(u64, Vec<f64>)> = group.iter().map(|j| points[*j].clone()).collect();
+            let done = self.eval_program_lanes(self.plan.program_of(*v), &batch);
+            for (j, r) in group.into_iter().zip(done) {
+                rows[j] = Some(r);
+            }
+        }
+        rows.into_iter().map(|r| r.expect("every point is in its variant's batch")).collect()
+    }
+
+    /// [`Evaluator::eval_lanes`] of points that all run `program`.
+    fn eval_program_lanes(&mut self, program: &Program, points: &[(u64, Vec<f64>)]) -> Vec<PointRow> {
+        let p = self.plan;
         let n = points.len();
         // Spare lanes repeat the last point, so they compute ordinary numbers.
         let values: Vec<&[f64]> = (0..LANES).map(|l| points[l.min(n - 1)].1.as_slice()).collect();
@@ -58,13 +82,13 @@ impl<'a> Evaluator<'a> {
         let mut violations: Vec<[Option<Violation>; LANES]> = Vec::with_capacity(p.missions.len());
         for m in &p.missions {
             self.lanes.clear();
-            self.lanes.extend(p.program.init.iter().map(|v| [*v; LANES]));
-            for (k, (_, s)) in p.program.design_inputs.iter().enumerate() {
+            self.lanes.extend(program.init.iter().map(|v| [*v; LANES]));
+            for (k, (_, s)) in program.design_inputs.iter().enumerate() {
                 for (l, vals) in values.iter().enumerate() {
-                    self.lanes[*s as usize][l] = vals[k];
+                    self.lanes[*s as usize][l] = vals[p.inputs[k]];
                 }
             }
-            let (outs, viol) = crate::exec::run_mission_lanes(&p.program, m, p.step, &mut self.lanes);
+            let (outs, viol) = crate::exec::run_mission_lanes(program, m, p.step, &mut self.lanes);
             mission_out.push(outs);
             violations.push(viol);
         }
@@ -119,19 +143,44 @@ impl<'a> Evaluator<'a> {
     /// Evaluates the design with the given varied values (SI), labelled `index`.
     pub fn eval_values(&mut self, index: u64, values: &[f64]) -> PointRow {
         let p = self.plan;
+        let program = p.program_of(p.variant_of(values));
         let mut outs = Vec::with_capacity(p.missions.len());
         let mut failed = Vec::with_capacity(p.missions.len());
         for m in &p.missions {
             self.slots.clear();
-            self.slots.extend_from_slice(&p.program.init);
-            for ((_, s), v) in p.program.design_inputs.iter().zip(values) {
-                self.slots[*s as usize] = *v;
+            self.slots.extend_from_slice(&program.init);
+            for ((_, s), k) in program.design_inputs.iter().zip(&p.inputs) {
+                self.slots[*s as usize] = values[*k];
             }
-            let r = crate::exec::run_design(&p.program, m, p.step, &mut self.slots);
+            let r = crate::exec::run_design(program, m, p.step, &mut self.slots);
             outs.push(r.mission);
             failed.push(r.violation.map(|v| v.require));
         }
         self.post_row(index, values, &outs, &failed)
+    }
+}
+
+impl SweepPlan {
+    /// The variant a point's values select: its index among the programs (the first
+    /// variant `vary` the outermost, as in a grid); 0 without variants.
+    pub fn variant_of(&self, values: &[f64]) -> usize {
+        let variants = self.vary.iter().zip(values).filter_map(|(s, v)| s.variant.as_ref().map(|x| (x, *v)));
+        variants.fold(0, |acc, (x, v)| acc * x.len() + x.level_of(v))
+    }
+
+    /// The program of variant `v` ([`SweepPlan::variant_of`]).
+    pub fn program_of(&self, v: usize) -> &Program {
+        if v == 0 {
+            &self.program
+        } else {
+            &self.variant_programs[v - 1]
+        }
+    }
+
+    /// The text of varied value `v` of `vary` number `k` in the tables: a table variant's
+    /// path as written or a count; None for a number (or a column past the varied ones).
+    pub fn level_text(&self, k: usize, v: f64) -> Option<String> {
+        Some(self.vary.get(k)?.variant.as_ref()?.text(v))
     }
 }
 

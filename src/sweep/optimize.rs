@@ -27,6 +27,7 @@ use rayon::prelude::*;
 use super::sample::{mix, permute, unit_f64};
 use super::{Evaluator, PointRow};
 use crate::check::sweep::{Levels, Sampling, SweepPlan};
+use crate::check::variant::Variant;
 use crate::output::{Cell, Table};
 use crate::vm::LANES;
 
@@ -434,7 +435,12 @@ fn columns(plan: &SweepPlan, lead: &[&str]) -> Vec<(String, String)> {
 fn row(plan: &SweepPlan, lead: &[u64], r: &PointRow) -> Vec<Cell> {
     let names: Vec<String> = r.violated.iter().map(|i| plan.constraint_name(*i)).collect();
     let lead = lead.iter().map(|&n| Cell::Int(n as i64));
-    let values = r.values.iter().chain([&r.cost]).map(|&v| Cell::Num(v));
+    let text = |k: usize, v: f64| match plan.vary.get(k).and_then(|s| s.variant.as_ref()) {
+        Some(Variant::Table { .. }) => Cell::Text(plan.level_text(k, v).unwrap_or_default()),
+        Some(Variant::Count { .. }) => Cell::Int(v as i64),
+        None => Cell::Num(v),
+    };
+    let values = r.values.iter().enumerate().map(|(k, &v)| text(k, v)).chain([Cell::Num(r.cost)]);
     lead.chain(values).chain([Cell::Int(r.violated.is_empty() as i64), Cell::Text(names.join(";"))]).collect()
 }
 
@@ -531,8 +537,9 @@ pub fn report(plan: &SweepPlan, out: &Outcome) -> String {
     let _ = writeln!(s, "best feasible design: evaluation {b}");
     let names = plan.vary.iter().map(|v| (&v.name, &v.unit)).chain(plan.records.iter().map(|c| (&c.name, &c.unit)));
     let width = plan.vary.iter().map(|v| v.name.len()).chain(plan.records.iter().map(|c| c.name.len())).max().unwrap_or(4).max(4);
-    for ((name, unit), v) in names.zip(&r.values) {
-        let _ = writeln!(s, "  {name:<width$}  {}", with_unit(*v, unit));
+    for (k, ((name, unit), v)) in names.zip(&r.values).enumerate() {
+        let shown = plan.level_text(k, *v).unwrap_or_else(|| with_unit(*v, unit));
+        let _ = writeln!(s, "  {name:<width$}  {shown}");
     }
     let _ = writeln!(s, "  {:<width$}  {}", "cost", with_unit(r.cost, &plan.cost.unit));
     s

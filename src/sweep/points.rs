@@ -43,8 +43,11 @@ pub fn write_row<W: Write>(w: &mut csv::Writer<W>, p: &SweepPlan, lead: &[String
     for f in lead {
         w.write_field(f)?;
     }
-    for v in &r.values {
-        w.write_field(crate::numfmt::shortest(*v))?;
+    for (k, v) in r.values.iter().enumerate() {
+        match p.level_text(k, *v) {
+            Some(text) => w.write_field(text)?,
+            None => w.write_field(crate::numfmt::shortest(*v))?,
+        }
     }
     w.write_field(crate::numfmt::shortest(r.cost))?;
     w.write_field(if r.violated.is_empty() { "1" } else { "0" })?;

@@ -40,6 +40,16 @@ impl Lower {
         Str { value: body, span }
     }
 
+    /// A level of a `vary` list: a number expression, or a path (a table input's level).
+    fn level_item(&mut self, p: P) -> Expr {
+        if p.as_rule() == Rule::string {
+            let text = self.string(p);
+            Expr { kind: ExprKind::Text(text.clone()), span: text.span }
+        } else {
+            self.expr(p)
+        }
+    }
+
     pub(super) fn item(&mut self, p: P) -> Option<Item> {
         let span = self.span(&p);
         let rule = p.as_rule();
@@ -173,7 +183,7 @@ impl Lower {
                     let name = self.ident(vi.next()?);
                     let lv = vi.next()?.into_inner().next()?;
                     let levels = if lv.as_rule() == Rule::list_levels {
-                        Levels::List(lv.into_inner().map(|e| self.expr(e)).collect())
+                        Levels::List(lv.into_inner().map(|e| self.level_item(e)).collect())
                     } else {
                         Levels::Call(self.expr(lv))
                     };
