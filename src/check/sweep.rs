@@ -327,7 +327,10 @@ fn vary_specs(
             // A model parameter: an unbound input with a default of one of the stages.
             match model_parameter_dim(cx, pipe, stage, input) {
                 Ok(d) => d,
-                Err(msg) => {
+                Err(mut msg) => {
+                    if input == "count" {
+                        msg.push_str(&format!("; `{stage}` is a stage of one model, and only a stage of N copies has a count to vary"));
+                    }
                     b.error(
                         Diagnostic::error("E0619", msg)
                             .at(v.name.span)

@@ -285,10 +285,12 @@ fn with_levels(pipe: &ast::Pipeline, variants: &[&Variant], levels: &[usize]) ->
             Variant::Table { input, paths, .. } => {
                 let path = &paths[k];
                 let e = Expr { kind: ExprKind::Text(path.clone()), span: path.span };
+                // The binding is the level, where its errors are located.
+                let binding = (Ident { name: input.clone(), span: path.span }, e);
                 match st.bindings.iter().position(|(n, _)| n.name == *input) {
-                    Some(i) => st.bindings[i].1 = e,
+                    Some(i) => st.bindings[i] = binding,
                     None => {
-                        st.bindings.push((Ident { name: input.clone(), span: path.span }, e));
+                        st.bindings.push(binding);
                         if let Some(g) = &mut st.group {
                             g.marks.push(Some((ast::Mark::Each, path.span)));
                         }
