@@ -173,3 +173,65 @@ fn uav_challenge_electric_verdicts_and_cruise_parasite_power() {
     let want = 0.5 * rho * m600_flat_plate_area() * v.powi(3);
     close(legs.num(twelve, Some("2"), "P_parasite_W"), want, 1e-9, "outbound parasite power");
 }
+
+/// The propeller-choice sweep (a sweep over blade tables and rotor counts): the clearance
+/// requirement decides feasibility as the geometry says, each design's rotors make its load
+/// at the speed reported (rotor.bemt evaluated there on its own), more rotors or the larger
+/// propeller take less power, and the ranking's best is the 11x4.7 on six 300 mm arms.
+#[test]
+fn propeller_choice_sweeps_tables_and_rotor_counts() {
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_rdaa"))
+        .args(["sweep", "studies/propeller_choice.rdaa", "-q", "--out"])
+        .arg(out.path())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("rdaa runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let points = Table::read(&out.path().join("points.csv"));
+    assert_eq!(points.rows.len(), 12);
+    let (rho, _) = isa(30.0);
+    let radius = |blade: &str| if blade.contains("10x47") { 0.127 } else { 0.1397 };
+    let mut shaft = HashMap::new();
+    for p in &points.rows {
+        let (blade, n, arm) = (&p["rotors.blade"], p["rotors.count"].parse::<f64>().unwrap(), p["arm_span"].parse::<f64>().unwrap() / 1e3);
+        let fits = 2.0 * arm * (PI / n).sin() >= 2.0 * radius(blade);
+        assert_eq!(p["feasible"], if fits { "1" } else { "0" }, "point {}", p["point"]);
+        shaft.insert((blade.clone(), n as u32), p["P_shaft"].parse::<f64>().unwrap());
+        if p["point"] != "9" {
+            continue;
+        }
+        // rotor.bemt on its own at the reported speed: the thrust is the rotor's load (its
+        // share of 1.3 kg and its own 75 g), the power the sweep's per rotor
+        let path = blade.trim_start_matches("../");
+        let e = Command::new(env!("CARGO_BIN_EXE_rdaa"))
+            .args(["eval", "rotor.bemt", &format!("blade={path}"), "blades=2", "--json"])
+            .arg(format!("rpm={} rpm", p["rpm"]))
+            .arg(format!("rho={rho} kg/m^3"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("rdaa runs");
+        assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+        let json: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
+        let thrust = json["outputs"]["thrust"]["value"].as_f64().unwrap();
+        let power = json["outputs"]["power"]["value"].as_f64().unwrap();
+        close(thrust, 1.3 * G0 / n + 0.075 * G0, 0.01, "thrust at the hover speed");
+        close(power * n, p["P_shaft"].parse().unwrap(), 0.01, "shaft power at the hover speed");
+    }
+    for blade in ["../data/validation/apc_sf_10x47/blade.csv", "../data/validation/apc_sf_11x47/blade.csv"] {
+        let p = |n: u32| shaft[&(blade.to_string(), n)];
+        assert!(p(4) > p(6) && p(6) > p(8), "{blade}: more disk area, less power");
+    }
+    for n in [4, 6, 8] {
+        assert!(
+            shaft[&("../data/validation/apc_sf_11x47/blade.csv".to_string(), n)]
+                < shaft[&("../data/validation/apc_sf_10x47/blade.csv".to_string(), n)]
+        );
+    }
+    let ranking = Table::read(&out.path().join("ranking.csv"));
+    let best = &ranking.rows[0];
+    assert_eq!(
+        (best["rotors.blade"].as_str(), best["rotors.count"].as_str(), best["arm_span"].as_str()),
+        ("../data/validation/apc_sf_11x47/blade.csv", "6", "300.0")
+    );
+}
