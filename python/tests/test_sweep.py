@@ -86,3 +86,20 @@ def test_sweep_names_one_of_several(cli, tmp_path):
     assert got.evaluated == 30 and got.units["cost"] == "m^2"
     for name in ("points.csv", "ranking.csv"):
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+
+
+VARIANTS = "tests/fixtures/sweeps/variants/variants.rdaa"
+
+
+def test_a_sweep_over_tables_and_counts_gives_a_text_column(cli, tmp_path):
+    """A table input varied by path is a text column of the frame (the path as written), a
+    rotor count a column of whole numbers; the files are the CLI's bytes."""
+    cli("sweep", VARIANTS, "--sweep", "grid", "--out", tmp_path / "cli", "-q")
+    got = rdaa.sweep(VARIANTS, out=tmp_path / "py", sweep="grid")
+    for name in ("points.csv", "ranking.csv"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    blades = [str(b) for b in got.points["rotors.blade"]]
+    assert blades == ["blades/short.csv"] * 6 + ["blades/long.csv"] * 6
+    assert [int(c) for c in got.points["rotors.count"]] == [4, 6, 8] * 4
+    assert [float(m) for m in got.points["mass"]] == [1.5, 1.5, 1.5, 2.5, 2.5, 2.5] * 2
+    assert got.units["rotors.blade"] == "" and got.units["rotors.count"] == "1"

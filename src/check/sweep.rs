@@ -173,7 +173,7 @@ pub fn plan(cx: &mut Context, which: Option<&str>) -> Option<SweepPlan> {
     let names: Vec<String> = inputs.iter().map(|k| vary[*k].name.clone()).collect();
     let runs_over: Vec<&MissionData> = missions.iter().collect();
     let mut programs = variant::compile_all(cx, pipe, &geo, &names, &runs_over, &vary, programs?)?.into_iter();
-    let Some(mut program) = programs.next() else { return None };
+    let mut program = programs.next()?;
     program.rk4 = sw.rk4;
     let variant_programs: Vec<Program> = programs.map(|p| Program { rk4: sw.rk4, ..p }).collect();
     let post_inputs: Vec<Option<u32>> = vary
