@@ -34,18 +34,29 @@ fn rows(points: &Path) -> Vec<Vec<String>> {
     r.records().map(|x| x.expect("a row").iter().map(String::from).collect()).collect()
 }
 
-/// A copy of the fixture folder (the sweep file and its blade tables) in a new temporary
+/// A copy of the fixture folder (the sweep file and its tables) in a new temporary
 /// folder, with the sweep file's text changed by `edit`.
 fn copy_fixture(edit: impl Fn(&str) -> String) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join(FIXTURE_DIR);
-    std::fs::create_dir(dir.path().join("blades")).unwrap();
-    for f in ["short.csv", "long.csv"] {
-        std::fs::copy(src.join("blades").join(f), dir.path().join("blades").join(f)).unwrap();
-    }
+    copy_tables(&src, dir.path());
     let text = std::fs::read_to_string(src.join("variants.rdaa")).unwrap();
     std::fs::write(dir.path().join("variants.rdaa"), edit(&text)).unwrap();
     dir
+}
+
+/// The CSV files of folder `from` and its subfolders, into `to`.
+fn copy_tables(from: &Path, to: &Path) {
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let dest = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            std::fs::create_dir(&dest).unwrap();
+            copy_tables(&p, &dest);
+        } else if p.extension().is_some_and(|x| x == "csv") {
+            std::fs::copy(&p, &dest).unwrap();
+        }
+    }
 }
 
 /// The fixture with its pipeline fixed to one blade table and rotor count, and one sweep
@@ -199,4 +210,27 @@ fn the_optimizer_chooses_among_the_variants() {
     assert_eq!(best.len(), 1);
     let got: Vec<&str> = best[0][1..5].iter().map(String::as_str).collect();
     assert_eq!(got, ["1.0", "4", "blades/long.csv", "1.1"]);
+}
+
+/// A family of tables varied by its pattern: each point reads the polars of its folder
+/// (the mean of the stations' interpolated drag, computed here from the fixture's files).
+#[test]
+fn a_family_of_tables_is_varied_by_its_pattern() {
+    let out = tempfile::tempdir().unwrap();
+    sweep(FIXTURE, "polars", out.path(), &[]);
+    let points = rows(&out.path().join("points.csv"));
+    // (cd at alpha 0, cd at alpha 0.2) of the thin and thick sections, per folder
+    let folders = [("polars_a/{}.csv", (0.01, 0.03), (0.02, 0.06)), ("polars_b/{}.csv", (0.008, 0.016), (0.012, 0.052))];
+    let mut k = 0;
+    for (pattern, thin, thick) in folders {
+        for alpha in [0.05, 0.15] {
+            let at = |(a, b): (f64, f64)| a + (b - a) * alpha / 0.2;
+            let want = (at(thick) + 2.0 * at(thin)) / 3.0; // stations: thick, thin, thin
+            let got: f64 = points[k][3].parse().unwrap();
+            assert_eq!((points[k][1].as_str(), points[k][2].parse::<f64>().unwrap()), (pattern, alpha));
+            assert!((got - want).abs() <= 1e-12 * want, "point {k}: {got} against {want}");
+            k += 1;
+        }
+    }
+    assert_eq!(k, points.len());
 }
