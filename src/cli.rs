@@ -490,7 +490,8 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
     diags.extend(checked.diags);
     check_result(&world, &diags)?;
     let st = checked.study;
-    let sweep_points: Vec<(String, u64)> = checked.sweeps.iter().map(|p| (p.name.clone(), p.points)).collect();
+    let sweep_points: Vec<(String, u64, usize)> =
+        checked.sweeps.iter().map(|p| (p.name.clone(), p.points, 1 + p.variant_programs.len())).collect();
     let all = checked.departures;
     let deps: Vec<study_dep::Dep> = all.iter().map(|d| study_dep::from(&world, d)).collect();
     let n = |x: usize| x as u64;
@@ -511,8 +512,10 @@ fn cmd_check(g: &Global, file: &Path, departures: bool, which: Option<&str>) -> 
             count(n(world.missions.len()), "mission", "missions"),
         ),
     };
-    for (name, points) in &sweep_points {
-        out.push_str(&format!("ok: sweep `{name}`: {}\n", count(*points, "point", "points")));
+    for (name, points, programs) in &sweep_points {
+        // A sweep over tables or counts compiles a program per variant.
+        let programs = if *programs > 1 { format!(" ({programs} programs)") } else { String::new() };
+        out.push_str(&format!("ok: sweep `{name}`: {}{programs}\n", count(*points, "point", "points")));
     }
     if departures {
         for d in &deps {

@@ -234,3 +234,18 @@ fn a_family_of_tables_is_varied_by_its_pattern() {
     }
     assert_eq!(k, points.len());
 }
+
+/// `rdaa check` counts the programs a sweep with variants compiles.
+#[test]
+fn check_counts_the_programs_of_each_variant_sweep() {
+    let o = rdaa(&["check", FIXTURE]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    for line in [
+        "ok: sweep `grid`: 12 points (6 programs)",
+        "ok: sweep `latin`: 40 points (6 programs)",
+        "ok: sweep `polars`: 4 points (2 programs)",
+    ] {
+        assert!(out.contains(line), "{out}");
+    }
+}
