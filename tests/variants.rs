@@ -249,3 +249,14 @@ fn check_counts_the_programs_of_each_variant_sweep() {
         assert!(out.contains(line), "{out}");
     }
 }
+
+/// Each variant's program gives the same bytes on the interpreter and the native engine.
+#[test]
+fn both_engines_write_the_same_variant_points() {
+    let (interp, native) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for name in ["grid", "latin", "polars"] {
+        sweep(FIXTURE, name, interp.path(), &["--engine", "interp", "--force"]);
+        sweep(FIXTURE, name, native.path(), &["--engine", "native", "--force"]);
+        assert_eq!(read(interp.path().join("points.csv")), read(native.path().join("points.csv")), "{name}");
+    }
+}
