@@ -144,7 +144,7 @@ impl Interp {
     }
 
     /// [`Interp::at`] with x's segment found.
-    fn at_segment(&self, sx: Result<(usize, f64), f64>, x: f64, y: f64) -> Result<f64, (f64, f64)> {
+    fn at_segment(&self, sx: Segment, x: f64, y: f64) -> Result<f64, (f64, f64)> {
         let (i, fx) = sx.map_err(|c| (c, x))?;
         if self.ys.is_empty() {
             return Ok(lerp(self.z[i], self.z[i + 1], fx));
@@ -169,7 +169,24 @@ impl Interp {
     /// Runs the op on `get`'s slots: (value, status, info).
     fn eval(&self, get: impl Fn(u32) -> f64) -> (f64, f64, f64) {
         let (x, y) = (get(self.x), self.y.map_or(0.0, &get));
-        Self::outcome(x, y, || self.at(x, y))
+        self.eval_found(x, y, segment(&self.xs, x))
+    }
+
+    /// [`Interp::eval`] at (x, y), with x's [`Interp::segment`] already found (the native
+    /// engine finds it once for the tables of one section at one angle).
+    pub(crate) fn eval_found(&self, x: f64, y: f64, sx: Segment) -> (f64, f64, f64) {
+        Self::outcome(x, y, || self.at_segment(sx, x, y))
+    }
+
+    /// Where `x` falls on this table's x axis.
+    pub(crate) fn segment(&self, x: f64) -> Segment {
+        segment(&self.xs, x)
+    }
+
+    /// [`Interp::segment`] in every lane, the searches side by side.
+    pub(crate) fn segments(&self, x: &Lane) -> [Segment; LANES] {
+        let pp = partition_lanes(&self.xs, x);
+        std::array::from_fn(|l| segment_of(&self.xs, x[l], pp[l]))
     }
 
     /// [`Interp::eval`] in every lane: (values, statuses, infos). The x searches of the
@@ -177,10 +194,14 @@ impl Interp {
     /// loads, and a rotor's polar look-ups were half its time one lane after the other.
     fn eval_lanes(&self, get: impl Fn(u32) -> Lane) -> (Lane, Lane, Lane) {
         let (x, y) = (get(self.x), self.y.map_or([0.0; LANES], &get));
-        let pp = partition_lanes(&self.xs, &x);
+        self.eval_lanes_found(&x, &y, &self.segments(&x))
+    }
+
+    /// [`Interp::eval_lanes`] with each lane's segment found.
+    pub(crate) fn eval_lanes_found(&self, x: &Lane, y: &Lane, sx: &[Segment; LANES]) -> (Lane, Lane, Lane) {
         let (mut v, mut status, mut info) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for l in 0..LANES {
-            (v[l], status[l], info[l]) = Self::outcome(x[l], y[l], || self.at_segment(segment_of(&self.xs, x[l], pp[l]), x[l], y[l]));
+            (v[l], status[l], info[l]) = self.eval_found(x[l], y[l], sx[l]);
         }
         (v, status, info)
     }
@@ -196,6 +217,10 @@ impl Interp {
         }
     }
 }
+
+/// Where a point falls on an axis: the segment and the fraction along it, or the status
+/// code of a point below (1.0) or above (2.0) the axis.
+pub(crate) type Segment = Result<(usize, f64), f64>;
 
 /// `xs.partition_point(|&v| v <= x)` for every lane's x, the searches interleaved. The
 /// partition point of a sorted `xs` is unique, so any search finds the same index.
@@ -215,12 +240,12 @@ fn partition_lanes(xs: &[f64], x: &Lane) -> [usize; LANES] {
 
 /// The segment of the increasing `xs` holding `x` and the fraction along it; Err(1.0) below
 /// the first point, Err(2.0) above the last.
-fn segment(xs: &[f64], x: f64) -> Result<(usize, f64), f64> {
+fn segment(xs: &[f64], x: f64) -> Segment {
     segment_of(xs, x, xs.partition_point(|&v| v <= x))
 }
 
 /// [`segment`] given `pp`, the partition point of `v <= x` in `xs`.
-fn segment_of(xs: &[f64], x: f64, pp: usize) -> Result<(usize, f64), f64> {
+fn segment_of(xs: &[f64], x: f64, pp: usize) -> Segment {
     let n = xs.len();
     if x < xs[0] {
         return Err(1.0);

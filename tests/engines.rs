@@ -222,7 +222,10 @@ impl Builder {
                     let (xs, ys) = (vec![-1e3, -1.0, 0.0, 0.5, 2.0, 1e3], y.map_or_else(Vec::new, |_| vec![-5.0, 0.0, 5.0]));
                     let n = xs.len() * ys.len().max(1);
                     let z: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() * 3.0).collect();
-                    b.tables.interps.push(Interp { xs: xs.into(), ys: ys.into(), z: z.into(), x, y, status, info });
+                    // Every table has the same x axis, shared as the checker shares one table's
+                    // axis: the native engine then reuses a search at the same point.
+                    let xs = b.tables.interps.first().map_or_else(|| xs.into(), |i| Arc::clone(&i.xs));
+                    b.tables.interps.push(Interp { xs, ys: ys.into(), z: z.into(), x, y, status, info });
                     ops.push(Op::Interp(b.tables.interps.len() as u32 - 1, d));
                 }
                 Gen::Solve { newton, a, b: rhs, extra, nested } => {

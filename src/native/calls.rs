@@ -3,7 +3,7 @@
 //! interpolation), so both engines compute the same bits.
 
 use super::{Ctx, Func};
-use crate::vm::{self, Bin, Lane, Op, Un, LANES};
+use crate::vm::{self, Bin, Lane, Un, LANES};
 
 /// The context's atmospheres and tables.
 ///
@@ -148,15 +148,32 @@ pub unsafe extern "C" fn solve_lanes(ctx: *const Ctx, i: u32, s: *mut Lane, d: u
 }
 
 /// Interpolation `i`, the result in slot `d` (its status slots set as the interpreter sets
-/// them).
+/// them), reusing the context's last segment when it was of the same axis at the same point.
 ///
 /// # Safety
 /// As [`solve_scalar`].
 pub unsafe extern "C" fn interp_scalar(ctx: *const Ctx, i: u32, s: *mut f64, d: u32) {
     guarded(ctx, (), || {
-        let (t, atm, _) = unsafe { parts(ctx) };
-        let (d, v) = unsafe { vm::rare_op(&Op::Interp(i, d), t, s, atm) };
-        unsafe { *s.add(d as usize) = v };
+        let (t, _, _) = unsafe { parts(ctx) };
+        let cx = unsafe { &*ctx };
+        let ip = &t.interps[i as usize];
+        let get = |k: u32| unsafe { *s.add(k as usize) };
+        let (x, y) = (get(ip.x), ip.y.map_or(0.0, get));
+        let key = (ip.xs.as_ptr() as usize, x.to_bits());
+        let sx = match cx.search.get() {
+            (a, b, sx) if (a, b) == key => sx,
+            _ => {
+                let sx = ip.segment(x);
+                cx.search.set((key.0, key.1, sx));
+                sx
+            }
+        };
+        let (v, status, info) = ip.eval_found(x, y, sx);
+        unsafe {
+            *s.add(ip.status as usize) = status;
+            *s.add(ip.info as usize) = info;
+            *s.add(d as usize) = v;
+        }
     })
 }
 
@@ -166,8 +183,26 @@ pub unsafe extern "C" fn interp_scalar(ctx: *const Ctx, i: u32, s: *mut f64, d: 
 /// As [`solve_scalar`].
 pub unsafe extern "C" fn interp_lanes(ctx: *const Ctx, i: u32, s: *mut Lane, d: u32) {
     guarded(ctx, (), || {
-        let (t, atm, _) = unsafe { parts(ctx) };
-        unsafe { vm::rare_op_lanes(&Op::Interp(i, d), t, s, atm) };
+        let (t, _, _) = unsafe { parts(ctx) };
+        let cx = unsafe { &*ctx };
+        let ip = &t.interps[i as usize];
+        let get = |k: u32| unsafe { *s.add(k as usize) };
+        let (x, y) = (get(ip.x), ip.y.map_or([0.0; LANES], get));
+        let key = (ip.xs.as_ptr() as usize, x.map(f64::to_bits));
+        let sx = match cx.search_lanes.get() {
+            (a, b, sx) if (a, b) == key => sx,
+            _ => {
+                let sx = ip.segments(&x);
+                cx.search_lanes.set((key.0, key.1, sx));
+                sx
+            }
+        };
+        let (v, status, info) = ip.eval_lanes_found(&x, &y, &sx);
+        unsafe {
+            *s.add(ip.status as usize) = status;
+            *s.add(ip.info as usize) = info;
+            *s.add(d as usize) = v;
+        }
     })
 }
 

@@ -65,6 +65,25 @@ pub struct Ctx {
     /// A panic a helper caught (it cannot unwind through compiled frames), resumed by
     /// [`Func::run`] once the compiled function has returned.
     panic: std::cell::Cell<Option<Box<dyn std::any::Any + Send>>>,
+    /// The last search of an interpolation: a section's lift and drag (and the same look-up
+    /// written twice in a model) search one table's axis at one angle. Keyed by the axis'
+    /// address (the tables do not change while the code runs) and the point's bits.
+    search: std::cell::Cell<(usize, u64, crate::vm::Segment)>,
+    search_lanes: std::cell::Cell<(usize, [u64; crate::vm::LANES], [crate::vm::Segment; crate::vm::LANES])>,
+}
+
+impl Ctx {
+    fn new(atmospheres: &[Atmosphere], tables: &Tables, func: &Func) -> Ctx {
+        Ctx {
+            atmospheres: atmospheres.as_ptr(),
+            n_atmospheres: atmospheres.len(),
+            tables,
+            func,
+            panic: Default::default(),
+            search: std::cell::Cell::new((0, 0, Err(0.0))),
+            search_lanes: std::cell::Cell::new((0, [0; crate::vm::LANES], [Err(0.0); crate::vm::LANES])),
+        }
+    }
 }
 
 impl Func {
@@ -75,8 +94,7 @@ impl Func {
     /// this function's shape, and `tables`/`atmospheres` are the ones the code was compiled
     /// against.
     pub unsafe fn run(&self, s: *mut u8, tables: &Tables, atmospheres: &[Atmosphere]) {
-        let ctx =
-            Ctx { atmospheres: atmospheres.as_ptr(), n_atmospheres: atmospheres.len(), tables, func: self, panic: Default::default() };
+        let ctx = Ctx::new(atmospheres, tables, self);
         for f in &self.chunks {
             unsafe { f(s, &ctx) };
             // A panic cannot unwind through compiled frames: a helper catches it, parks it
@@ -101,8 +119,7 @@ impl Func {
         atmospheres: &[Atmosphere],
     ) -> crate::steps::Taken {
         let f = self.looped.expect("a step loop");
-        let ctx =
-            Ctx { atmospheres: atmospheres.as_ptr(), n_atmospheres: atmospheres.len(), tables, func: self, panic: Default::default() };
+        let ctx = Ctx::new(atmospheres, tables, self);
         let steps = unsafe { f(s, &ctx, n, h, acc) };
         if let Some(p) = ctx.panic.take() {
             std::panic::resume_unwind(p);
