@@ -536,6 +536,65 @@ fn long_lists_run_in_chunks_with_the_same_bits() {
     assert!(a.iter().zip(&b).all(|(x, y)| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())), "lanes differ");
 }
 
+/// `k` states (slots 0..k), each with the rate `-0.25 * the next state` (slots k..2k, so every
+/// rate reads another state), every fifth one bounded to [-1, 1], the rates reduced in turn
+/// by each fold: the step code, its spec and the first values of the slots.
+fn chained_states(k: u32) -> (Code, rdaa::steps::StepSpec, Vec<f64>) {
+    use rdaa::steps::{Fold, StepSpec};
+    let (c, lo, hi) = (2 * k, 2 * k + 1, 2 * k + 2);
+    let ops: Vec<Op> = (0..k).map(|i| Op::Mul(k + i, (i + 1) % k, c)).collect();
+    const FOLDS: [Fold; 5] = [Fold::Sum, Fold::Integral, Fold::Last, Fold::Min, Fold::Max];
+    let spec = StepSpec {
+        rates: (0..k).map(|i| (i, k + i, i % 3 == 0)).collect(),
+        bounded: (0..k).filter(|i| i % 5 == 0).map(|i| (i, lo, hi)).collect(),
+        every: (0..k).map(|i| (k + i, FOLDS[i as usize % 5])).collect(),
+        ..StepSpec::default()
+    };
+    let mut init: Vec<f64> = (0..k).map(|i| 0.9 - 0.05 * i as f64).collect();
+    init.extend(std::iter::repeat_n(0.0, k as usize));
+    init.extend([-0.25, -1.0, 1.0]);
+    (Code::with_tables(ops, Arc::new(Tables::default())), spec, init)
+}
+
+/// More states than a compiled loop carries from step to step in registers: the others are
+/// read back from their slots at each step, with the bits of the reference, scalar and in
+/// lanes (the proptest above has at most three states).
+#[test]
+fn step_loops_over_many_states_have_the_reference_bits() {
+    let (code, spec, init) = chained_states(40);
+    let atm = atmospheres();
+    let acc0 = vec![0.5; 4 * spec.every.len()];
+    let (mut a, mut b, mut acc_a, mut acc_b) = (init.clone(), init.clone(), acc0.clone(), acc0);
+    let ta = spec.run_reference(&code, &mut a, &mut acc_a, 25, 0.1, &atm);
+    let tb = spec.run(&code, &mut b, &mut acc_b, 25, 0.1, &atm).expect("a compiled loop");
+    assert_eq!(ta, tb);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a), bits(&b), "slots");
+    assert_eq!(bits(&acc_a), bits(&acc_b), "accumulators");
+    assert_ne!(a[..40], init[..40], "the states moved");
+    let lanes: Vec<Lane> = init.iter().map(|&x| std::array::from_fn(|l| x * (1.0 + 0.1 * l as f64))).collect();
+    let acc0 = vec![[0.5; LANES]; 4 * spec.every.len()];
+    let (mut a, mut b, mut acc_a, mut acc_b) = (lanes.clone(), lanes, acc0.clone(), acc0);
+    let ta = spec.run_reference_lanes(&code, &mut a, &mut acc_a, 25, 0.1, &atm);
+    let tb = spec.run_lanes(&code, &mut b, &mut acc_b, 25, 0.1, &atm).expect("a compiled loop");
+    assert_eq!(ta, tb);
+    assert!(a.iter().zip(&b).all(|(x, y)| bits(x) == bits(y)), "lane slots differ");
+    assert!(acc_a.iter().zip(&acc_b).all(|(x, y)| bits(x) == bits(y)), "lane accumulators differ");
+}
+
+/// The update and the reductions go into the loop's function with the step code, so a loop
+/// whose work is more than one function holds is not compiled: the caller takes its steps
+/// (a loop over 10,000 states took 50 s to compile, most of it in register allocation).
+#[test]
+fn step_loops_larger_than_a_function_are_left_to_the_caller() {
+    let (code, spec, mut init) = chained_states(rdaa::native::CHUNK as u32 / 2 + 1);
+    let mut acc = vec![0.0; 4 * spec.every.len()];
+    assert_eq!(spec.run(&code, &mut init, &mut acc, 3, 0.1, &atmospheres()), None);
+    let mut lanes: Vec<Lane> = init.iter().map(|&x| [x; LANES]).collect();
+    let mut acc = vec![[0.0; LANES]; 4 * spec.every.len()];
+    assert_eq!(spec.run_lanes(&code, &mut lanes, &mut acc, 3, 0.1, &atmospheres()), None);
+}
+
 fn rdaa(args: &[&str]) -> std::process::Output {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_rdaa")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
     assert!(out.status.success(), "rdaa {args:?}: {}", String::from_utf8_lossy(&out.stderr));

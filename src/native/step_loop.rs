@@ -14,17 +14,26 @@ use super::{liveness, Shape, CHUNK};
 use crate::steps::{Fold, StepSpec, ACC_LAST, ACC_MAX, ACC_MIN, ACC_SUM, ACC_WIDTH};
 use crate::vm::{self, Op, Tables};
 
+/// The most states carried from step to step as parameters of the loop's head. Register
+/// allocation takes time that grows faster than the number of values live around the loop:
+/// 10,000 carried states took 50 s to compile, for a loop that ran 10 steps.
+const CARRIED: usize = 16;
+
 impl Unit<'_> {
     /// `ops` as a loop of `spec`'s steps: fn(slots, ctx, n, h, acc) -> steps taken. None
     /// (the caller steps itself) for code longer than one function or code that writes a
     /// state, which the update owns.
     pub fn step_loop(&mut self, ops: &[Op], tables: &Tables, spec: &StepSpec, outside: Option<&HashSet<u32>>) -> Option<FuncId> {
-        if ops.len() > CHUNK || ops.first().is_some_and(vm::reads_register) {
+        // The update and the reductions are emitted into the same function as the ops: the
+        // bound on a function's size counts them too.
+        let work = spec.rates.len() + spec.bounded.len() + spec.every.len();
+        if ops.len() + work > CHUNK || ops.first().is_some_and(vm::reads_register) {
             return None;
         }
         let mut states: Vec<u32> = Vec::new();
+        let mut seen: HashSet<u32> = HashSet::new();
         for s in spec.rates.iter().map(|r| r.0).chain(spec.bounded.iter().map(|b| b.0)) {
-            if !states.contains(&s) {
+            if seen.insert(s) {
                 states.push(s);
             }
         }
@@ -33,6 +42,9 @@ impl Unit<'_> {
             return None;
         }
         written.extend(&states);
+        // The update stores every state each step, so a state not carried is read back from
+        // its slot at the next step's head, with the same bits.
+        let states = &states[..states.len().min(CARRIED)];
         let shape = self.shape();
         let elide = outside.map(|o| liveness::temporaries(ops, tables, shape, o)).unwrap_or_default();
         self.define(&[types::I64, types::F64, types::I64], Some(types::I64), |b, params, ptr| {
