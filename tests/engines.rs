@@ -647,3 +647,61 @@ fn sweeps_and_the_optimizer_write_the_same_bytes_on_both_engines() {
     assert!(points[0] == points[2], "points.csv differs between engines");
     assert!(points[1] == points[3], "the optimizer's trace differs between engines");
 }
+
+/// What one engine made of a fixture: the exit code, what it printed (the output folder's
+/// name and the timing taken out) and the files it wrote.
+type Made = (Option<i32>, String, String, Vec<(String, Vec<u8>)>);
+
+fn made_by(engine: &str, args: &[&str], out: &std::path::Path) -> Made {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_rdaa"))
+        .args(["--engine", engine])
+        .args(args)
+        .args(["--out", out.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let text = |b: &[u8]| -> String {
+        String::from_utf8_lossy(b)
+            .replace(out.to_str().unwrap(), "OUT")
+            .lines()
+            .filter(|l| !l.contains(" evaluated in "))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    (o.status.code(), text(&o.stdout), text(&o.stderr), if out.is_dir() { files(out) } else { Vec::new() })
+}
+
+/// The edge cases of the compiled step loops (`tests/fixtures/engines/`: NaN in every
+/// reduction, bounds, rates that are states, short last steps, requirements and faults in the
+/// middle of legs, event legs around plain ones, lanes that part): `rdaa run` and
+/// `rdaa sweep` write and print the same bytes on both engines, and say what each fixture's
+/// `// says:` lines expect.
+#[test]
+fn step_loop_fixtures_write_the_same_bytes_on_both_engines() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/engines");
+    let mut fixtures: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    fixtures.sort();
+    assert!(fixtures.len() >= 4);
+    let tmp = tempfile::tempdir().unwrap();
+    for f in &fixtures {
+        let text = std::fs::read_to_string(f).unwrap();
+        let name = f.file_stem().unwrap().to_string_lossy().into_owned();
+        let path = format!("tests/fixtures/engines/{name}.rdaa");
+        let mut commands = vec!["run"];
+        if text.lines().any(|l| l.starts_with("sweep ")) {
+            commands.push("sweep");
+        }
+        for cmd in commands {
+            let out = |engine: &str| tmp.path().join(format!("{name}-{cmd}-{engine}"));
+            let interp = made_by("interp", &[cmd, &path], &out("interp"));
+            let native = made_by("native", &[cmd, &path], &out("native"));
+            assert!(!native.3.is_empty(), "{name}: rdaa {cmd} wrote nothing: {}", native.2);
+            assert_eq!(interp, native, "{name}: rdaa {cmd} differs between the engines");
+            if cmd == "run" {
+                for says in text.lines().filter_map(|l| l.strip_prefix("// says: ")) {
+                    assert!(native.1.contains(says) || native.2.contains(says), "{name}: no `{says}` in\n{}\n{}", native.1, native.2);
+                }
+            }
+        }
+    }
+}
