@@ -1,7 +1,8 @@
 //! A step loop as one compiled function (`crate::steps`): the step code, the stops, the
-//! reductions and the Euler update with the bounds, repeated. The states are parameters of
-//! the loop's head block, so each step reads them from registers; they are stored too, every
-//! step, because helpers (and the caller, when the loop stops) read them from the slots.
+//! reductions and the Euler update with the bounds, repeated. The states (the first
+//! [`CARRIED`] of them) are parameters of the loop's head block, so each step reads them from
+//! registers; they are stored too, every step, because helpers (and the caller, when the loop
+//! stops) read them from the slots, and so do the steps for the states not carried.
 
 use std::collections::HashSet;
 
