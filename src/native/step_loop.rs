@@ -1,7 +1,8 @@
 //! A step loop as one compiled function (`crate::steps`): the step code, the stops, the
-//! reductions and the Euler update with the bounds, repeated. The states are parameters of
-//! the loop's head block, so each step reads them from registers; they are stored too, every
-//! step, because helpers (and the caller, when the loop stops) read them from the slots.
+//! reductions and the Euler update with the bounds, repeated. The states (the first
+//! [`CARRIED`] of them) are parameters of the loop's head block, so each step reads them from
+//! registers; they are stored too, every step, because helpers (and the caller, when the loop
+//! stops) read them from the slots, and so do the steps for the states not carried.
 
 use std::collections::HashSet;
 
@@ -14,17 +15,26 @@ use super::{liveness, Shape, CHUNK};
 use crate::steps::{Fold, StepSpec, ACC_LAST, ACC_MAX, ACC_MIN, ACC_SUM, ACC_WIDTH};
 use crate::vm::{self, Op, Tables};
 
+/// The most states carried from step to step as parameters of the loop's head. Register
+/// allocation takes time that grows faster than the number of values live around the loop:
+/// 10,000 carried states took 50 s to compile, for a loop that ran 10 steps.
+const CARRIED: usize = 16;
+
 impl Unit<'_> {
     /// `ops` as a loop of `spec`'s steps: fn(slots, ctx, n, h, acc) -> steps taken. None
     /// (the caller steps itself) for code longer than one function or code that writes a
     /// state, which the update owns.
     pub fn step_loop(&mut self, ops: &[Op], tables: &Tables, spec: &StepSpec, outside: Option<&HashSet<u32>>) -> Option<FuncId> {
-        if ops.len() > CHUNK || ops.first().is_some_and(vm::reads_register) {
+        // The update and the reductions are emitted into the same function as the ops: the
+        // bound on a function's size counts them too.
+        let work = spec.rates.len() + spec.bounded.len() + spec.every.len();
+        if ops.len() + work > CHUNK || ops.first().is_some_and(vm::reads_register) {
             return None;
         }
         let mut states: Vec<u32> = Vec::new();
+        let mut seen: HashSet<u32> = HashSet::new();
         for s in spec.rates.iter().map(|r| r.0).chain(spec.bounded.iter().map(|b| b.0)) {
-            if !states.contains(&s) {
+            if seen.insert(s) {
                 states.push(s);
             }
         }
@@ -33,6 +43,9 @@ impl Unit<'_> {
             return None;
         }
         written.extend(&states);
+        // The update stores every state each step, so a state not carried is read back from
+        // its slot at the next step's head, with the same bits.
+        let states = &states[..states.len().min(CARRIED)];
         let shape = self.shape();
         let elide = outside.map(|o| liveness::temporaries(ops, tables, shape, o)).unwrap_or_default();
         // What the loop itself reads after the step code is needed as much as what is read
