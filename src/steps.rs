@@ -82,13 +82,13 @@ impl StepSpec {
     /// the caller steps itself.
     pub fn run(&self, code: &Code, slots: &mut [f64], acc: &mut [f64], n: u64, h: f64, atm: &[Atmosphere]) -> Option<Taken> {
         self.check(code, slots.len(), acc.len());
-        code.steps_native(self, slots, acc, n, h, atm)
+        code.steps_native(self, slots, acc, (n, h), atm)
     }
 
     /// [`StepSpec::run`] over lanes.
     pub fn run_lanes(&self, code: &Code, slots: &mut [Lane], acc: &mut [Lane], n: u64, h: f64, atm: &[Atmosphere]) -> Option<Taken> {
         self.check(code, slots.len(), acc.len());
-        code.steps_native_lanes(self, slots, acc, n, h, atm)
+        code.steps_native_lanes(self, slots, acc, (n, h), atm)
     }
 
     /// What [`StepSpec::run`] computes, in Rust over the interpreter: the reference the

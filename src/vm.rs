@@ -169,7 +169,7 @@ impl Interp {
     /// Runs the op on `get`'s slots: (value, status, info).
     fn eval(&self, get: impl Fn(u32) -> f64) -> (f64, f64, f64) {
         let (x, y) = (get(self.x), self.y.map_or(0.0, &get));
-        self.eval_found(x, y, segment(&self.xs, x))
+        self.eval_found(x, y, self.segment(x))
     }
 
     /// [`Interp::eval`] at (x, y), with x's [`Interp::segment`] already found (the native
@@ -1006,19 +1006,12 @@ impl Code {
         spec: &crate::steps::StepSpec,
         slots: &mut [f64],
         acc: &mut [f64],
-        n: u64,
-        h: f64,
+        (n, h): (u64, f64),
         atmospheres: &[Atmosphere],
     ) -> Option<crate::steps::Taken> {
-        #[cfg(feature = "native")]
-        if Engine::current() == Engine::Native {
-            let f = self.native.steps(crate::native::Shape::Scalar, spec, &self.ops, &self.tables, self.outside.as_deref())?;
-            // SAFETY: `StepSpec::run` checked that every slot of the code and the spec is in
-            // `slots` and that `acc` holds the spec's accumulators.
-            return Some(unsafe { f.run_steps(crate::native::bytes(slots), acc.as_mut_ptr().cast(), n, h, &self.tables, atmospheres) });
-        }
-        let _ = (spec, slots, acc, n, h, atmospheres);
-        None
+        // SAFETY: `StepSpec::run` checked that every slot of the code and the spec is in
+        // `slots` and that `acc` holds the spec's accumulators.
+        unsafe { self.steps_at(false, slots.as_mut_ptr().cast(), acc.as_mut_ptr().cast(), spec, (n, h), atmospheres) }
     }
 
     /// [`Code::steps_native`] over lanes.
@@ -1027,19 +1020,31 @@ impl Code {
         spec: &crate::steps::StepSpec,
         slots: &mut [Lane],
         acc: &mut [Lane],
-        n: u64,
-        h: f64,
+        (n, h): (u64, f64),
+        atmospheres: &[Atmosphere],
+    ) -> Option<crate::steps::Taken> {
+        // SAFETY: as in `steps_native`.
+        unsafe { self.steps_at(true, slots.as_mut_ptr().cast(), acc.as_mut_ptr().cast(), spec, (n, h), atmospheres) }
+    }
+
+    /// # Safety
+    /// `s` and `acc` cover the code's and the spec's slots and accumulators, in lanes or not.
+    unsafe fn steps_at(
+        &self,
+        lanes: bool,
+        s: *mut u8,
+        acc: *mut u8,
+        spec: &crate::steps::StepSpec,
+        (n, h): (u64, f64),
         atmospheres: &[Atmosphere],
     ) -> Option<crate::steps::Taken> {
         #[cfg(feature = "native")]
         if Engine::current() == Engine::Native {
-            let f = self.native.steps(crate::native::Shape::Lanes, spec, &self.ops, &self.tables, self.outside.as_deref())?;
-            // SAFETY: as in `steps_native`.
-            return Some(unsafe {
-                f.run_steps(crate::native::lane_bytes(slots), acc.as_mut_ptr().cast(), n, h, &self.tables, atmospheres)
-            });
+            let shape = if lanes { crate::native::Shape::Lanes } else { crate::native::Shape::Scalar };
+            let f = self.native.steps(shape, spec, &self.ops, &self.tables, self.outside.as_deref())?;
+            return Some(unsafe { f.run_steps(s, acc, n, h, &self.tables, atmospheres) });
         }
-        let _ = (spec, slots, acc, n, h, atmospheres);
+        let _ = (lanes, s, acc, spec, n, h, atmospheres);
         None
     }
 }
