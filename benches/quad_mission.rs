@@ -7,15 +7,20 @@
 //! The hand-written mission (below) computes what `exec::run_case` computes for this study,
 //! operation for operation: per leg, `rotor.bemt_trim` (a Brent solve on the speed, each of
 //! its residuals 8 Brent inflow solves) and the motor and ESC; per step, the pack's current
-//! solve, the two requirements, the Euler update of the charge clamped to its bounds; the
-//! outputs' reductions. It skips what no output or requirement reads (the rotor's FM, blade
-//! loading and tip Mach number, the motor's efficiency), as hand-written code would. Its
-//! outputs are checked to have the engine's bits before timing. Reported: the time per
-//! mission and per step of each, the ratio (`common::rounds`), and the check-and-compile
-//! time of the study. The trims depend on the leg only (thrust, climb speed), so they run
-//! once per leg, and the steps run the battery and the requirements. The 100,000-design
-//! sweep of the same file is timed by `rdaa sweep benches/studies/quad_bemt.rdaa --out s/`
-//! (README, Performance).
+//! solve, the requirements (the pipeline's two, the rotor's four), the Euler update of the
+//! charge clamped to its bounds; the outputs' reductions. It skips what no output or
+//! requirement reads (the rotor's FM, the motor's efficiency), as hand-written code would.
+//! Before timing, its outputs are checked to have the engine's bits and its first violated
+//! requirement to be the engine's. The bit check does not see everything: the inflow solves
+//! (tolerance 0) end on the same float whatever path Brent takes, so in this mission the
+//! old inflow bracket or a missing windmill arm leave the bits unchanged (tried); they are
+//! written as the module has them because they set the path, and so the work timed.
+//! (Prandtl-Glauert's factor does change the bits.) Reported: the time per mission and per
+//! step of each, the ratio (`common::rounds`), and the check-and-compile time of the study.
+//! The trims depend on the leg only (thrust, climb speed), so they run once per leg, and
+//! the steps run the battery and the requirements. The 100,000-design sweep of the same
+//! file is timed by `rdaa sweep benches/studies/quad_bemt.rdaa --out s/` (README,
+//! Performance).
 
 use std::f64::consts::PI;
 use std::hint::black_box;
@@ -54,7 +59,10 @@ fn main() {
         let e = r.mission[p.outputs.iter().position(|o| o.name == *name).unwrap()];
         assert_eq!(e.to_bits(), h.to_bits(), "{name}: engine {e:?}, hand-written {h:?}: the two must compute the same bits");
     }
-    assert!(hand_violation.is_none(), "the hand-written mission is feasible too");
+    let names: Vec<&str> = p.requires.iter().map(|q| q.name.as_str()).collect();
+    assert_eq!(names, REQUIRES, "the hand-written mission checks the pipeline's requirements in its order");
+    let engine_violation = r.violation.map(|v| (REQUIRES[v.require], v.leg));
+    assert_eq!(engine_violation, hand_violation, "the hand-written mission's first violation is the engine's");
     println!("check: the hand-written mission gives the engine's bits (mean rpm, mean power, final state of charge)");
 
     let reps = 20;
@@ -97,6 +105,12 @@ const R_TIP: f64 = 0.3556;
 const B: f64 = 2.0;
 const G0: f64 = 9.80665;
 const RPM: f64 = 2.0 * PI / 60.0;
+/// The module's default speed of sound, for the section and tip Mach numbers.
+const A_SOUND: f64 = 340.3;
+
+/// The pipeline's requirements in the engine's order (`Program::requires`): the pipeline's
+/// own, then `rotor.bemt_trim`'s.
+const REQUIRES: [&str; 6] = ["cutoff", "c_rate", "rotors.hub_radius", "rotors.tip_radius", "rotors.tip_mach", "rotors.blade_loading"];
 
 /// The vehicle's numbers, in SI, as `quad_bemt.rdaa` gives them.
 struct Quad {
@@ -136,28 +150,35 @@ fn quad() -> Quad {
     }
 }
 
-/// A station's section at inflow angle `phi` (sin, cos, Prandtl's factor, cl, cd). The
-/// Reynolds number the module computes is clamped to the polar's one, so it selects nothing.
+/// A station's section at inflow angle `phi` and rotor speed `w` (sin, cos, tan, Prandtl's
+/// factor, cl, cd), as `bemt_loss`, `bemt_cl` and `bemt_cd` give them. The Reynolds number
+/// the module computes is clamped to the polar's one, so it selects nothing; the Mach
+/// number (`bemt_mach`) is the swirl-free section speed's (k1 = 1), as `bemt_residual`,
+/// `bemt_dT` and `bemt_dQ` pass it.
 struct Section {
     sin: f64,
     cos: f64,
+    tan: f64,
     f: f64,
     cl: f64,
     cd: f64,
 }
 
-fn section(s: &Station, phi: f64) -> Section {
+fn section(s: &Station, phi: f64, w: f64) -> Section {
     let (sin, cos) = (phi.sin(), phi.cos());
     let tip = 2.0 / PI * (-B / 2.0 * (R_TIP - s.r).max(0.0) / (s.r * sin)).exp().acos();
     let hub = 2.0 / PI * (-B / 2.0 * (s.r - R_HUB).max(0.0) / (R_HUB * sin)).exp().acos();
+    // `bemt_cl`: Prandtl-Glauert's 1 / sqrt(1 - M^2), M held below 0.95.
+    let mach = (w * s.r / cos / A_SOUND).min(0.95);
+    let pg = (1.0 - mach * mach).sqrt();
     let (xs, cls, cds) = &s.polar;
-    Section { sin, cos, f: tip * hub, cl: interp(xs, cls, s.theta - phi), cd: interp(xs, cds, s.theta - phi) }
+    Section { sin, cos, tan: phi.tan(), f: tip * hub, cl: interp(xs, cls, s.theta - phi) / pg, cd: interp(xs, cds, s.theta - phi) }
 }
 
 impl Section {
     /// `bemt_swirl`: k1 = 1 + k'.
     fn swirl(&self, s: &Station) -> f64 {
-        1.0 + B * s.c / (2.0 * PI * s.r) * (self.cl * self.sin + self.cd * self.cos) / (4.0 * self.f.max(1e-6) * self.sin * self.cos)
+        1.0 + B * s.c / (2.0 * PI * s.r) * self.ct() / (4.0 * self.f.max(1e-6) * self.sin * self.cos)
     }
     /// `bemt_cn`, `bemt_ct`.
     fn cn(&self) -> f64 {
@@ -168,14 +189,60 @@ impl Section {
     }
 }
 
-/// `bemt_inflow`: the inflow angle at one station, climb speed `v`, rotor speed `w`.
+/// `bemt_unloaded`: a station at or beyond the hub or tip radius (none of this blade's) has
+/// Prandtl's factor 0 at every angle; its inflow is not solved and it carries no load.
+fn unloaded(s: &Station) -> bool {
+    s.r >= R_TIP || s.r <= R_HUB
+}
+
+/// `bemt_phi_hi`: the inflow bracket's far end.
+fn phi_hi(s: &Station, v: f64, w: f64) -> f64 {
+    (s.theta + 0.35).max((v / (w * s.r)).atan() + 0.1).min(1.5)
+}
+
+/// `bemt_momentum`: the annulus's momentum thrust over rho W^2, with Buhl's
+/// turbulent-windmill thrust where the flow through the disk would slow below 0.6 V. (The
+/// module computes both arms and selects; only the selected one reaches the result.)
+fn momentum(s: &Station, q: &Section, v: f64, w: f64, k1: f64) -> f64 {
+    let u_p = w * s.r / k1 * q.tan;
+    if v > 0.0 && u_p < 0.6 * v {
+        let a = 1.0 - u_p / v;
+        let x = v * k1 * q.cos / (w * s.r);
+        -PI * s.r * (x * x) * (8.0 / 9.0 + (4.0 * q.f - 40.0 / 9.0) * a + (50.0 / 9.0 - 4.0 * q.f) * (a * a))
+    } else {
+        4.0 * PI * s.r * q.f * q.sin * (q.sin - v * k1 / (w * s.r) * q.cos)
+    }
+}
+
+/// `bemt_inflow`: the inflow angle at one station, climb speed `v`, rotor speed `w`
+/// (`bemt_residual` = 0 m in [1e-9, `bemt_phi_hi`]).
 fn inflow(s: &Station, v: f64, w: f64) -> f64 {
+    if unloaded(s) {
+        return (v / (w * s.r)).atan();
+    }
     let residual = |phi: f64| {
-        let q = section(s, phi);
-        4.0 * PI * s.r * q.f * q.sin * (q.sin - v * q.swirl(s) / (w * s.r) * q.cos) - B / 2.0 * s.c * q.cn() - 0.0
+        let q = section(s, phi, w);
+        momentum(s, &q, v, w, q.swirl(s)) - B / 2.0 * s.c * q.cn() - 0.0
     };
-    let lo = (v / (2.0 * w * s.r)).atan() + 1e-9;
-    rdaa::solver::brent(residual, lo, (s.theta + 0.35).min(1.5), 0.0, 100).expect("an inflow angle")
+    rdaa::solver::brent(residual, 1e-9, phi_hi(s, v, w), 0.0, 100).expect("an inflow angle")
+}
+
+/// `bemt_swirl_at`: the swirl factor from the inflow angle (1 at an unloaded station).
+fn swirl_at(s: &Station, q: &Section) -> f64 {
+    if unloaded(s) {
+        1.0
+    } else {
+        q.swirl(s)
+    }
+}
+
+/// `1 - bemt_unloaded`: the factor on an unloaded station's loads.
+fn loaded(s: &Station) -> f64 {
+    if unloaded(s) {
+        0.0
+    } else {
+        1.0
+    }
 }
 
 /// `bemt_dT` and `bemt_dQ`'s common factor, B rho W^2 c / 2, with the swirl factor `k1`.
@@ -191,25 +258,42 @@ fn span(st: &[Station], y: &[f64]) -> f64 {
     trapz + 0.5 * (st[0].r - R_HUB) * y[0] + 0.5 * (R_TIP - st[n - 1].r) * y[n - 1]
 }
 
-/// `rotor.bemt_trim`: the speed at which one rotor gives `thrust` at climb speed `v`, and
-/// its torque there.
-fn trim(st: &[Station], v: f64, thrust: f64) -> (f64, f64) {
-    let mut dt = vec![0.0; st.len()];
+/// One trimmed rotor: its speed and torque, and what its two leg requirements read.
+struct Trim {
+    omega: f64,
+    torque: f64,
+    ct_sigma: f64,
+    m_tip: f64,
+}
+
+/// `rotor.bemt_trim`: the speed at which one rotor gives `thrust` at climb speed `v`, its
+/// torque there, its blade loading and its tip Mach number.
+fn trim(st: &[Station], v: f64, thrust: f64) -> Trim {
+    let mut dq = vec![0.0; st.len()];
     let w_floor = 1.05 * st.iter().map(|s| v / (s.r * (s.theta - 0.02).max(0.01).tan())).fold(f64::NEG_INFINITY, f64::max);
     let residual = |w: f64| {
         let mut dt = vec![0.0; st.len()];
         for (y, s) in dt.iter_mut().zip(st) {
-            let q = section(s, inflow(s, v, w));
-            *y = dynamic(s, &q, w, q.swirl(s)) * q.cn();
+            // `bemt_dT_at`.
+            let q = section(s, inflow(s, v, w), w);
+            *y = loaded(s) * (dynamic(s, &q, w, swirl_at(s, &q)) * q.cn());
         }
         span(st, &dt) - thrust
     };
     let omega = rdaa::solver::brent(residual, (300.0 * RPM).max(w_floor), 30000.0 * RPM, 0.0, 100).expect("a trim speed");
-    for (y, s) in dt.iter_mut().zip(st) {
-        let q = section(s, inflow(s, v, omega));
-        *y = dynamic(s, &q, omega, q.swirl(s)) * q.ct() * s.r;
+    for (y, s) in dq.iter_mut().zip(st) {
+        let q = section(s, inflow(s, v, omega), omega);
+        *y = loaded(s) * (dynamic(s, &q, omega, swirl_at(s, &q)) * q.ct() * s.r);
     }
-    (omega, span(st, &dt))
+    let area = PI * (R_TIP * R_TIP);
+    let chords = (1..st.len()).map(|i| 0.5 * (st[i].c + st[i - 1].c) * (st[i].r - st[i - 1].r)).sum::<f64>();
+    let tip_speed = omega * R_TIP;
+    Trim {
+        omega,
+        torque: span(st, &dq),
+        ct_sigma: thrust / (RHO * area * (tip_speed * tip_speed)) / (B * chords / area),
+        m_tip: tip_speed / A_SOUND,
+    }
 }
 
 /// `battery.pack` at charge `q` drawing `p`: (soc, terminal voltage, current, C_use).
@@ -223,35 +307,46 @@ fn pack(b: &Quad, q: f64, p: f64) -> (f64, f64, f64, f64) {
 }
 
 /// The mission's outputs (mean rpm, mean electric power, last state of charge, SI) and its
-/// first violated requirement (0 cut-off, 1 C-rate) with the leg, as `exec::run_case`
-/// computes them: legs' trims once per leg, the pack every step, Euler on the charge
-/// clamped to [0, capacity], the requirements after each step's code and once more on the
+/// first violated requirement (its name and leg), as `exec::run_case` computes them: legs'
+/// trims once per leg, the pack every step, Euler on the charge clamped to [0, capacity].
+/// The requirements in the engine's order (the pipeline's two, then the rotors' four), as
+/// `exec`'s watch checks them: all at the mission's first step, the per-leg and per-step
+/// ones at a leg's first step, the per-step ones at every other step and once more on the
 /// final charge.
-fn hand_mission(b: &Quad, m: &MissionData) -> ([f64; 3], Option<(usize, usize)>) {
+fn hand_mission(b: &Quad, m: &MissionData) -> ([f64; 3], Option<(&'static str, usize)>) {
     let capacity = b.parallel * b.cell_capacity;
     let v_min = b.series * b.v_cutoff;
+    let st = &b.stations;
+    // `rotor.bemt_trim`'s hub_radius and tip_radius: constants, checked at the first step.
+    let radii = [("rotors.hub_radius", R_HUB <= st[0].r), ("rotors.tip_radius", R_TIP >= st[st.len() - 1].r)];
     let mut q = capacity;
     let (mut rpm_sum, mut p_sum, mut n, mut soc_last) = (0.0, 0.0, 0u64, f64::NAN);
     let mut violated = None;
-    let check = |v: f64, c_use: f64, leg: usize, violated: &mut Option<(usize, usize)>| {
-        // The first requirement that does not hold (NaN fails), in declaration order.
+    let check = |list: &[(&'static str, bool)], leg: usize, violated: &mut Option<(&'static str, usize)>| {
+        // The first requirement that does not hold (NaN fails).
         if violated.is_none() {
-            *violated = [v >= v_min, c_use <= 1.0].iter().position(|holds| !holds).map(|k| (k, leg));
+            *violated = list.iter().find(|(_, holds)| !holds).map(|(name, _)| (*name, leg));
         }
     };
+    let steps_list = |v: f64, c_use: f64| [("cutoff", v >= v_min), ("c_rate", c_use <= 1.0)];
     let mut p = 0.0;
     for (li, leg) in m.legs.iter().enumerate() {
-        let (omega, torque) = trim(&b.stations, leg.vrate, b.thrust);
+        let rotor = trim(st, leg.vrate, b.thrust);
+        let legs_list = [("rotors.tip_mach", rotor.m_tip <= 0.7), ("rotors.blade_loading", rotor.ct_sigma <= 0.15)];
         // motor.dc and motor.esc: leg quantities.
-        let i_motor = torque / (1.0 / b.kv) + b.i0;
-        let v_motor = omega / b.kv + i_motor * b.rm;
+        let i_motor = rotor.torque / (1.0 / b.kv) + b.i0;
+        let v_motor = rotor.omega / b.kv + i_motor * b.rm;
         p = 4.0 * ((v_motor + i_motor * 0.0) * i_motor / b.eta);
         let (steps, last_h) = rdaa::exec::steps_of(leg.duration, 1.0);
         for k in 0..steps {
             let h = if k + 1 == steps { last_h } else { 1.0 };
             let (soc, v, i, c_use) = pack(b, q, p);
-            check(v, c_use, li, &mut violated);
-            rpm_sum += omega;
+            match (li, k) {
+                (0, 0) => check(&[&steps_list(v, c_use)[..], &radii, &legs_list].concat(), li, &mut violated),
+                (_, 0) => check(&[&steps_list(v, c_use)[..], &legs_list].concat(), li, &mut violated),
+                _ => check(&steps_list(v, c_use), li, &mut violated),
+            }
+            rpm_sum += rotor.omega;
             p_sum += p;
             n += 1;
             soc_last = soc;
@@ -266,6 +361,6 @@ fn hand_mission(b: &Quad, m: &MissionData) -> ([f64; 3], Option<(usize, usize)>)
         }
     }
     let (_, v, _, c_use) = pack(b, q, p);
-    check(v, c_use, m.legs.len() - 1, &mut violated);
+    check(&steps_list(v, c_use), m.legs.len() - 1, &mut violated);
     ([rpm_sum / n as f64, p_sum / n as f64, soc_last], violated)
 }
