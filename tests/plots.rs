@@ -306,3 +306,75 @@ fn figures_do_not_depend_on_the_thread_count() {
         assert!(std::fs::read(a.path().join(f)).unwrap() == std::fs::read(b.path().join(f)).unwrap(), "{f} differs");
     }
 }
+
+/// Polylines per stroke colour: (grey infeasible, blue feasible, vermillion highlighted).
+fn polylines_by_colour(svg: &str) -> (usize, usize, usize) {
+    let count = |colour: &str| {
+        svg.split("<g ")
+            .filter(|g| g.split('>').next().unwrap().contains(&format!("stroke=\"{colour}\"")))
+            .map(|g| g.split("</g>").next().unwrap().matches("<polyline").count())
+            .sum()
+    };
+    (count("#9a9a9a"), count("#0072B2"), count("#D55E00"))
+}
+
+/// The level names beside the axes (on their white halo), as (height on the page, name).
+fn level_labels(svg: &str) -> Vec<(f64, String)> {
+    texts_in_group(svg, "stroke=\"#ffffff\"").concat().into_iter().map(|(_, y, t)| (y, t)).collect()
+}
+
+#[test]
+fn a_sweep_over_table_inputs_draws_each_file_as_a_level_of_its_axis() {
+    let d = tempfile::tempdir().unwrap();
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/sweeps/variants");
+    let res = d.path().join("grid");
+    let o = rdaa_in(&fixture, &["sweep", "variants.rdaa", "--sweep", "grid", "-q", "--out", s(&res)]);
+    assert!(o.status.success(), "{}", text(&o));
+    let points = std::fs::read_to_string(res.join("points.csv")).unwrap();
+    assert!(points.contains(",blades/short.csv,"), "the blade column holds the table's path:\n{points}");
+    let feasible = points.lines().skip(1).filter(|l| l.split(',').rev().nth(1) == Some("1")).count();
+    let infeasible = points.lines().count() - 1 - feasible;
+    let out = d.path().join("plots");
+    let o = rdaa(&["plot", "sweep", s(&res), "--out", s(&out), "--top", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let all = std::fs::read_to_string(out.join("sweep_parallel.svg")).unwrap();
+    assert_eq!(polylines_by_colour(&all), (infeasible, feasible, 0), "one polyline per design");
+    assert!(!all.contains("non-finite") && !all.contains("no finite value"), "no design or column is left out");
+    let top = std::fs::read_to_string(out.join("sweep_parallel_top2.svg")).unwrap();
+    assert_eq!(polylines_by_colour(&top), (infeasible, feasible - 2, 2), "the two cheapest on top");
+    let o = rdaa(&["plot", "sweep", s(&res), "--out", s(&out), "--feasible"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let only = std::fs::read_to_string(out.join("sweep_parallel.svg")).unwrap();
+    assert_eq!(polylines_by_colour(&only), (0, feasible, 0), "--feasible");
+    // The sweep lists short.csv first: it is the foot of the axis, long.csv its top.
+    let labels = level_labels(&all);
+    let names: Vec<&str> = labels.iter().map(|(_, t)| t.as_str()).collect();
+    assert_eq!(names, ["short.csv", "long.csv"], "the blade axis is labelled by file name");
+    assert!(labels[0].0 > labels[1].0, "short.csv below long.csv: {labels:?}");
+    // A log axis needs numbers.
+    let o = rdaa(&["plot", "sweep", s(&res), "--out", s(&out), "--log", "rotors.blade"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(stderr(&o).contains("holds text"), "{}", text(&o));
+}
+
+#[test]
+fn a_shard_spaces_the_table_levels_in_the_sweeps_order() {
+    let d = tempfile::tempdir().unwrap();
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/sweeps/variants");
+    let res = d.path().join("shard");
+    let o = rdaa_in(&fixture, &["sweep", "variants.rdaa", "--sweep", "latin", "-q", "--shard", "2/3", "--out", s(&res)]);
+    assert!(o.status.success(), "{}", text(&o));
+    let points = std::fs::read_to_string(res.join("points.csv")).unwrap();
+    let first = points.lines().nth(1).unwrap();
+    assert!(first.contains("blades/short.csv"), "this shard meets short.csv first: {first}");
+    let out = d.path().join("plots");
+    let o = rdaa(&["plot", "sweep", s(&res), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", text(&o));
+    let svg = std::fs::read_to_string(out.join("sweep_parallel.svg")).unwrap();
+    let labels = level_labels(&svg);
+    let names: Vec<&str> = labels.iter().map(|(_, t)| t.as_str()).collect();
+    assert_eq!(names, ["long.csv", "short.csv"], "the latin sweep lists long.csv first, and so does its axis");
+    assert!(labels[0].0 > labels[1].0, "{labels:?}");
+    let (grey, blue, _) = polylines_by_colour(&svg);
+    assert_eq!(grey + blue, points.lines().count() - 1, "every design is drawn");
+}

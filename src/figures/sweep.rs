@@ -1,6 +1,7 @@
 //! The normalised parallel-coordinates plots of a sweep (thesis Figures 9.1-9.3), streamed
 //! from `points.csv` twice so that memory stays flat whatever the sweep's size.
 
+use std::cell::RefCell;
 use std::collections::{BinaryHeap, HashMap, HashSet};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
@@ -35,6 +36,10 @@ struct Points {
     /// after it is a line cut off by a kill (or still being written) and is left out.
     complete: u64,
     torn: bool,
+    /// Per axis, the levels of a text column (a table input the sweep varies), in the
+    /// sweep's order (from `sweep.json`), then any other text in the order it comes; empty
+    /// for a numeric column. A text value is drawn as its level's index.
+    levels: RefCell<Vec<Vec<String>>>,
 }
 
 /// A row of points.csv: (row number, axis values, cost, feasible).
@@ -69,7 +74,7 @@ impl Points {
         if complete == 0 {
             return Err(FigureError::Io(format!("{} has no complete header line", path.display())));
         }
-        let mut p = Points { path, cols: Vec::new(), axes: Vec::new(), cost: 0, feasible: 0, complete, torn };
+        let mut p = Points { path, cols: Vec::new(), axes: Vec::new(), cost: 0, feasible: 0, complete, torn, levels: RefCell::default() };
         let mut reader = p.reader()?;
         p.cols = reader.headers().map_err(|e| p.csv_error(&e))?.iter().map(String::from).collect();
         let col = |name: &str| {
@@ -77,6 +82,9 @@ impl Points {
         };
         (p.cost, p.feasible) = (col("cost")?, col("feasible")?);
         p.axes = (0..p.cols.len()).filter(|i| !COLUMNS_NOT_DRAWN.contains(&p.cols[*i].as_str())).collect();
+        let listed = manifest_levels(results);
+        let levels = p.axes.iter().map(|&i| listed.get(&p.cols[i]).cloned().unwrap_or_default()).collect();
+        p.levels = RefCell::new(levels);
         Ok(p)
     }
 
@@ -97,13 +105,32 @@ impl Points {
         FigureError::Io(format!("{}{line}: {what}", self.path.display()))
     }
 
+    /// A field of axis `k` as drawn: a number, or the index of its level on a text axis.
+    fn value(&self, field: &str, k: usize) -> f64 {
+        let mut levels = self.levels.borrow_mut();
+        let text = field.trim();
+        if levels[k].is_empty() {
+            if let Ok(x) = text.parse::<f64>() {
+                return x;
+            }
+            if text.is_empty() {
+                return f64::NAN;
+            }
+        }
+        let at = levels[k].iter().position(|l| l == field).unwrap_or_else(|| {
+            levels[k].push(field.to_string());
+            levels[k].len() - 1
+        });
+        at as f64
+    }
+
     /// Every whole row in order.
     fn rows(&self) -> Result<impl Iterator<Item = Result<Row, FigureError>> + '_, FigureError> {
         let reader = self.reader()?;
         let num = |r: &csv::StringRecord, i: usize| r.get(i).and_then(|x| x.trim().parse::<f64>().ok()).unwrap_or(f64::NAN);
         Ok(reader.into_records().enumerate().map(move |(row, r)| {
             let r = r.map_err(|e| self.csv_error(&e))?;
-            let values = self.axes.iter().map(|&i| num(&r, i)).collect();
+            let values = self.axes.iter().enumerate().map(|(k, &i)| self.value(r.get(i).unwrap_or(""), k)).collect();
             Ok((row as u64, values, num(&r, self.cost), r.get(self.feasible).map(str::trim) == Some("1")))
         }))
     }
@@ -191,6 +218,23 @@ fn expected_points(results: &Path) -> Option<u64> {
     Some(v["end"].as_u64()?.saturating_sub(v["start"].as_u64()?))
 }
 
+/// The levels `sweep.json` lists per text column (none in a folder written before they were
+/// recorded: the levels are then taken in the order they come).
+fn manifest_levels(results: &Path) -> HashMap<String, Vec<String>> {
+    let Some(v) = std::fs::read_to_string(results.join("sweep.json")).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+    else {
+        return HashMap::new();
+    };
+    let texts = |l: &serde_json::Value| l.as_array().map(|a| a.iter().filter_map(|x| x.as_str().map(String::from)).collect::<Vec<_>>());
+    v["levels"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|c| Some((c["column"].as_str()?.to_string(), texts(&c["levels"])?)))
+        .filter(|(_, l)| !l.is_empty())
+        .collect()
+}
+
 fn units(results: &Path, n: usize) -> Vec<String> {
     std::fs::read_to_string(results.join("sweep.json"))
         .ok()
@@ -208,6 +252,11 @@ fn forced_log(p: &Points, opts: &SweepOptions, s: &Survey) -> Result<HashSet<usi
             let names = plot::clip_chars(&names.join(", "), 400);
             return Err(FigureError::Io(format!("--log {name}: {} has no such column; its columns are {names}", p.path.display())));
         };
+        if !p.levels.borrow()[k].is_empty() {
+            return Err(FigureError::Io(format!(
+                "--log {name}: the column holds text (a table input's files), and a log axis needs numbers"
+            )));
+        }
         if s.minima[k].is_finite() && s.minima[k] <= 0.0 {
             return Err(FigureError::Io(format!(
                 "--log {name}: the column has values down to {}, and a log axis needs every value above 0",
@@ -254,7 +303,12 @@ pub fn sweep_plots(results: &Path, dir: &Path, opts: &SweepOptions) -> Result<Dr
         .into_iter()
         .zip(values)
         .enumerate()
-        .map(|(k, (label, values))| Axis { label, values, scale: if logs.contains(&k) { Scale::Log } else { Scale::Auto } })
+        .map(|(k, (label, values))| Axis {
+            label,
+            values,
+            scale: if logs.contains(&k) { Scale::Log } else { Scale::Auto },
+            levels: p.levels.borrow()[k].clone(),
+        })
         .collect();
     let lines = rank_of_line.len();
     let (base_label, muted_label, note) = legend(&s, opts, expected, every(&s, p.axes.len()));

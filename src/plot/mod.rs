@@ -94,6 +94,7 @@ mod tests {
                 label: format!("column {j} & more"),
                 values: (0..lines).map(|_| if j == 3 { 7.0 } else { rnd() * 10f64.powi(j - 2) }).collect(),
                 scale: Scale::Auto,
+                levels: Vec::new(),
             })
             .collect();
         ParallelCoordinates {
@@ -504,7 +505,11 @@ mod examples {
         let highlight: Vec<usize> = order[..200].to_vec();
         let pc = ParallelCoordinates {
             title: "Design Space: 16 Parameters and Metrics".into(),
-            axes: names.iter().zip(cols).map(|(l, v)| Axis { label: l.to_string(), values: v, scale: Scale::Auto }).collect(),
+            axes: names
+                .iter()
+                .zip(cols)
+                .map(|(l, v)| Axis { label: l.to_string(), values: v, scale: Scale::Auto, levels: Vec::new() })
+                .collect(),
             lines: n,
             highlight,
             highlight_label: "200 lowest Full-Sim fuel".into(),
@@ -523,6 +528,7 @@ mod examples {
                 label: format!("Parameter {}", j + 1),
                 values: (0..n).map(|i| ((i * (j + 3) * 7919) % 10007) as f64 / 10007.0 * (j + 1) as f64).collect(),
                 scale: Scale::Auto,
+                levels: Vec::new(),
             })
             .collect();
         let pc = ParallelCoordinates {

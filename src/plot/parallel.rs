@@ -44,6 +44,9 @@ pub struct Axis {
     pub label: String,
     pub values: Vec<f64>,
     pub scale: Scale,
+    /// A categorical axis's level names, bottom to top, evenly spaced: its values are level
+    /// indices (0, 1, ...). Empty for a numeric axis.
+    pub levels: Vec<String>,
 }
 
 /// How an axis maps values to its height.
@@ -75,15 +78,17 @@ fn min_max(values: &[f64], lines: usize) -> Option<(f64, f64)> {
     (lo <= hi).then_some((lo, hi))
 }
 
-/// A drawn axis: its column, range and whether it is logarithmic.
-struct Drawn {
+/// A drawn axis: its column, range, whether it is logarithmic, and its level names if it is
+/// categorical.
+struct Drawn<'a> {
     col: usize,
     lo: f64,
     hi: f64,
     log: bool,
+    levels: &'a [String],
 }
 
-impl Drawn {
+impl Drawn<'_> {
     /// `v` as a height in [0, 1] on this axis.
     fn norm(&self, v: f64) -> Option<f64> {
         if !v.is_finite() || (self.log && v <= 0.0) {
@@ -94,17 +99,25 @@ impl Drawn {
 }
 
 /// The axes that vary (drawn) and the notes for those that do not ("mass (kg) = 2").
-fn drawn_axes(p: &ParallelCoordinates) -> (Vec<Drawn>, Vec<String>) {
+fn drawn_axes(p: &ParallelCoordinates) -> (Vec<Drawn<'_>>, Vec<String>) {
     let mut drawn = Vec::new();
     let mut constant = Vec::new();
     let mut empty = Vec::new();
     for (col, a) in p.axes.iter().enumerate() {
+        if !a.levels.is_empty() {
+            match categorical(a, p.lines, col) {
+                Ok(d) => drawn.push(d),
+                Err(Some(level)) => constant.push(format!("{} = {level}", a.label)),
+                Err(None) => empty.push(a.label.clone()),
+            }
+            continue;
+        }
         match min_max(&a.values, p.lines) {
             None => empty.push(a.label.clone()),
             Some((lo, hi)) if hi <= lo => constant.push(format!("{} = {}", a.label, compact(lo))),
             Some((lo, hi)) => {
                 let log = lo > 0.0 && (a.scale == Scale::Log || (a.scale == Scale::Auto && hi / lo > AUTO_LOG_RATIO));
-                drawn.push(Drawn { col, lo, hi, log });
+                drawn.push(Drawn { col, lo, hi, log, levels: &[] });
             }
         }
     }
@@ -119,6 +132,16 @@ fn drawn_axes(p: &ParallelCoordinates) -> (Vec<Drawn>, Vec<String>) {
         notes.push(format!("no finite value: {}", empty.join(", ")));
     }
     (drawn, notes)
+}
+
+/// A categorical axis spans all its levels (a shard's plot spaces them as the whole sweep's
+/// does); one with a single level, or with a single level used, is constant.
+fn categorical(a: &Axis, lines: usize, col: usize) -> Result<Drawn<'_>, Option<String>> {
+    let (lo, hi) = min_max(&a.values, lines).ok_or(None)?;
+    if a.levels.len() < 2 || hi <= lo {
+        return Err(a.levels.get(lo as usize).cloned());
+    }
+    Ok(Drawn { col, lo: 0.0, hi: (a.levels.len() - 1) as f64, log: false, levels: &a.levels })
 }
 
 /// The base records drawn (not highlighted; every `k`-th record above [`MAX_BASE_LINES`]).
@@ -201,6 +224,10 @@ fn layout(p: &ParallelCoordinates, axes: &[Drawn], header_rows: usize, w: f64, h
     let first_label = label_ws.first().copied().unwrap_or(0.0) * diag + 8.0;
     let left = y_area.max(first_label).round();
     let right = match axes.last() {
+        Some(a) if !a.levels.is_empty() => {
+            let widest = decades(a).iter().map(|(_, t)| text_width(t, VALUE_SIZE - 1.0)).fold(0.0, f64::max);
+            (widest + 5.0 + 10.0).max(20.0)
+        }
         Some(a) => (text_width(&compact(a.lo), VALUE_SIZE).max(text_width(&compact(a.hi), VALUE_SIZE)) / 2.0 + 10.0).max(20.0),
         None => 20.0,
     };
@@ -338,7 +365,7 @@ fn draw_axes(svg: &mut Svg, axes: &[Drawn], l: &Layout) {
         &format!("text-anchor=\"middle\" font-size=\"{LABEL_SIZE}\" fill=\"{INK}\""),
     );
     svg.open_group(&format!("font-size=\"{VALUE_SIZE}\" fill=\"{INK}\" text-anchor=\"middle\""));
-    for (a, &x) in axes.iter().zip(&l.ax_x) {
+    for (a, &x) in axes.iter().zip(&l.ax_x).filter(|(a, _)| a.levels.is_empty()) {
         svg.text(x, l.top - 6.0, &compact(a.hi), "");
         svg.text(x, l.bottom() + 6.0 + VALUE_SIZE * 0.8, &compact(a.lo), "");
     }
@@ -363,9 +390,13 @@ fn draw_axes(svg: &mut Svg, axes: &[Drawn], l: &Layout) {
     svg.close_group();
 }
 
-/// The decades strictly inside a log axis, as (height, label); none on a linear axis or
-/// when there are too many to label.
+/// The marks beside an axis, as (height, label): a categorical axis's levels, or the
+/// decades strictly inside a log axis; none on a linear axis or when there are too many
+/// decades to label.
 fn decades(a: &Drawn) -> Vec<(f64, String)> {
+    if !a.levels.is_empty() {
+        return level_marks(a.levels);
+    }
     if !a.log {
         return Vec::new();
     }
@@ -377,6 +408,48 @@ fn decades(a: &Drawn) -> Vec<(f64, String)> {
     }
     let step = ((last - first + 1) as usize).div_ceil(8).max(1);
     (first..=last).step_by(step).map(|e| ((e as f64 - l0) / (l1 - l0), compact(10f64.powi(e as i32)))).collect()
+}
+
+/// The most level names written beside a categorical axis; with more, every k-th (the ends
+/// always), so that the names do not overprint.
+const MAX_LEVEL_LABELS: usize = 12;
+
+/// Each level at its even spacing, named by its file name (a table input's level is a
+/// path), with as many parent folders as tell the levels apart (`apc_sf_10x47/blade.csv`
+/// against `apc_sf_11x47/blade.csv`), cut to fit beside the axis.
+fn level_marks(levels: &[String]) -> Vec<(f64, String)> {
+    let last = levels.len() - 1;
+    let step = levels.len().div_ceil(MAX_LEVEL_LABELS).max(1);
+    let names = level_names(levels);
+    names
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| i % step == 0 || *i == last)
+        .map(|(i, name)| (i as f64 / last as f64, fit_text(name, VALUE_SIZE - 1.0, LEVEL_LABEL_W)))
+        .collect()
+}
+
+/// The widest a level's name beside its axis may be.
+const LEVEL_LABEL_W: f64 = 150.0;
+
+/// The shortest path tails (the same number of components for each) that are all distinct;
+/// the levels as written if only the whole paths are.
+pub fn level_names(levels: &[String]) -> Vec<&str> {
+    let most = levels.iter().map(|l| l.split(['/', '\\']).count()).max().unwrap_or(1);
+    for k in 1..most {
+        let tails: Vec<&str> = levels.iter().map(|l| path_tail(l, k)).collect();
+        let distinct: std::collections::HashSet<&str> = tails.iter().copied().collect();
+        if distinct.len() == levels.len() {
+            return tails;
+        }
+    }
+    levels.iter().map(String::as_str).collect()
+}
+
+/// The last `k` components of a path (all of it if it has fewer).
+fn path_tail(path: &str, k: usize) -> &str {
+    let cut = path.rmatch_indices(['/', '\\']).nth(k - 1).map_or(0, |(i, _)| i + 1);
+    &path[cut..]
 }
 
 const LEGEND_SAMPLE: f64 = 28.0;

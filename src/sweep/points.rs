@@ -38,6 +38,27 @@ pub fn units(p: &SweepPlan) -> Vec<String> {
     u
 }
 
+/// The levels of one text column of `points.csv`, as `sweep.json` lists them.
+#[derive(serde::Serialize, serde::Deserialize, Debug, Clone, PartialEq)]
+pub struct TextLevels {
+    pub column: String,
+    pub levels: Vec<String>,
+}
+
+/// The text columns (the table inputs a sweep varies) and their levels in the sweep's
+/// order; a stage count is a number and is not listed.
+pub fn text_levels(p: &SweepPlan) -> Vec<TextLevels> {
+    p.vary
+        .iter()
+        .filter_map(|v| match v.variant.as_ref()? {
+            crate::check::variant::Variant::Table { paths, .. } => {
+                Some(TextLevels { column: v.name.clone(), levels: paths.iter().map(|s| s.value.clone()).collect() })
+            }
+            crate::check::variant::Variant::Count { .. } => None,
+        })
+        .collect()
+}
+
 /// Writes one point's row: the `lead` fields (its index), then the varied values, the records, the cost, `feasible` and `violated`.
 pub fn write_row<W: Write>(w: &mut csv::Writer<W>, p: &SweepPlan, lead: &[String], r: &PointRow) -> csv::Result<()> {
     for f in lead {

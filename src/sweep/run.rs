@@ -15,7 +15,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::points::{header, header_fields, rows_text, units};
+use super::points::{header, header_fields, rows_text, text_levels, units, TextLevels};
 use super::Evaluator;
 use crate::check::SweepPlan;
 
@@ -58,6 +58,10 @@ struct Manifest {
     units: Vec<String>,
     /// The sweep's `rank`, so `merge` ranks as a single run would.
     rank: usize,
+    /// The levels of each text column (a table input's files), in the sweep's order, so a
+    /// plot of a shard spaces them as a plot of the whole sweep does. Absent without one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    levels: Vec<TextLevels>,
     complete: bool,
 }
 
@@ -170,6 +174,7 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
         columns: header_fields(plan),
         units: units(plan),
         rank: plan.rank,
+        levels: text_levels(plan),
         complete: false,
     };
     let mut done = 0u64;
@@ -178,7 +183,9 @@ pub fn run(plan: &SweepPlan, dir: &Path, opts: &RunOptions) -> Result<RunSummary
     if points_path.exists() {
         if opts.resume {
             let old = read_manifest(dir)?;
-            let same = Manifest { complete: false, ..old.clone() } == manifest;
+            // The levels follow from the fingerprint; a folder written before they were
+            // recorded resumes as well.
+            let same = Manifest { complete: false, levels: manifest.levels.clone(), ..old.clone() } == manifest;
             if !same {
                 return Err(format!(
                     "{} holds results of a different sweep or range (fingerprint {}, points {}..{}); not resuming",
