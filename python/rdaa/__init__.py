@@ -291,9 +291,13 @@ class Model:
     (value a number or an array) or a string such as ``"25.2 N"`` or ``"15 degC"`` is
     converted to SI, and a unit of the wrong dimension raises ValueError. Inputs with a
     default may be left out. The call returns a dict of outputs **in SI**: floats when
-    every input is a number, else arrays of the broadcast shape. It runs the compiled model
-    through the batched lanes of ``rdaa eval --csv``, giving the same bits, with the GIL
-    released. ``inputs`` and ``outputs`` map each name to its :class:`Port` (its unit)."""
+    every input is a number, else arrays of the broadcast shape. After them comes one entry
+    per requirement of the module (``require NAME: COND``), keyed ``"require.NAME"`` as in
+    ``rdaa eval --csv`` (a nested model's named by its stage, ``"require.front.thrust_limit"``):
+    True where it holds, False where it fails (a bool, or a bool array of the same shape).
+    It runs the compiled model through the batched lanes of ``rdaa eval --csv``, giving the
+    same bits, with the GIL released. ``inputs`` and ``outputs`` map each name to its
+    :class:`Port` (its unit)."""
 
     def __init__(self, module: str, models=None):
         try:
@@ -338,12 +342,18 @@ class Model:
         fixed = [(k, v) for k, v in si.items() if isinstance(v, float)]
         arrays = {k: v for k, v in si.items() if not isinstance(v, float)}
         if not arrays:
-            names, cols = self._native.evaluate(fixed, [], 1)
-            return {n: _array.array("d", c)[0] for n, c in zip(names, cols)}
+            names, required, cols = self._native.evaluate(fixed, [], 1)
+            values = [_array.array("d", c)[0] for c in cols]
+            out = dict(zip(names, values))
+            out.update((f"require.{r}", v != 0.0) for r, v in zip(required, values[len(names) :]))
+            return out
         import numpy as np
 
         shaped = np.broadcast_arrays(*arrays.values())
         shape = shaped[0].shape
         rows = [(k, np.ascontiguousarray(a, dtype=np.float64).tobytes()) for k, a in zip(arrays, shaped)]
-        names, cols = self._native.evaluate(fixed, rows, int(np.prod(shape, dtype=np.int64)))
-        return {n: np.frombuffer(c, dtype=np.float64).reshape(shape).copy() for n, c in zip(names, cols)}
+        names, required, cols = self._native.evaluate(fixed, rows, int(np.prod(shape, dtype=np.int64)))
+        values = [np.frombuffer(c, dtype=np.float64).reshape(shape) for c in cols]
+        out = {n: v.copy() for n, v in zip(names, values)}
+        out.update((f"require.{r}", v != 0.0) for r, v in zip(required, values[len(names) :]))
+        return out

@@ -462,18 +462,19 @@ impl NativeModel {
 
     /// Evaluates the model: `fixed` inputs hold for every row (one SI number each), `rows`
     /// inputs are columns of `n` SI numbers (native-endian f64 bytes). Returns the output
-    /// names and one column of `n` SI numbers (bytes) each, through the lanes of
-    /// `rdaa eval --csv` (`eval_columns`), with the GIL released.
+    /// names, the requirement names, and one column of `n` numbers (bytes) each, the outputs'
+    /// (SI) then the requirements' (1.0 where it holds, 0.0 where it fails), through the
+    /// lanes of `rdaa eval --csv` (`eval_columns`), with the GIL released.
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
         fixed: Vec<(String, f64)>,
         rows: Vec<(String, Vec<u8>)>,
         n: usize,
-    ) -> PyResult<(Vec<String>, Vec<Bound<'py, PyBytes>>)> {
+    ) -> PyResult<(Vec<String>, Vec<String>, Vec<Bound<'py, PyBytes>>)> {
         guarded("evaluate", || {
             let names: Vec<&str> = fixed.iter().map(|(k, _)| k.as_str()).chain(rows.iter().map(|(k, _)| k.as_str())).collect();
-            let Compiled { f, outputs } = self.inner.compile(&names).map_err(PyValueError::new_err)?;
+            let Compiled { f, outputs, requirements } = self.inner.compile(&names).map_err(PyValueError::new_err)?;
             let fixed_si: Vec<f64> = fixed.iter().map(|(_, v)| *v).collect();
             let columns: Vec<Vec<f64>> = rows.iter().map(|(_, b)| f64s(b)).collect();
             if let Some((name, _)) = rows.iter().zip(&columns).find(|(_, c)| c.len() != n).map(|(r, _)| r) {
@@ -484,7 +485,7 @@ impl NativeModel {
                 let values = rdaa::eval::embed::eval_columns(&f, &fixed_si, &cols, n);
                 values.iter().map(|c| c.iter().flat_map(|v| v.to_ne_bytes()).collect::<Vec<u8>>()).collect::<Vec<_>>()
             });
-            Ok((outputs, out_columns.iter().map(|c| PyBytes::new(py, c)).collect()))
+            Ok((outputs, requirements, out_columns.iter().map(|c| PyBytes::new(py, c)).collect()))
         })
     }
 }

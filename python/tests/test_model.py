@@ -1,6 +1,7 @@
 """rdaa.Model against `rdaa eval --csv`: the same bits, and units checked."""
 
 import csv
+import json
 
 import numpy as np
 import pytest
@@ -161,3 +162,67 @@ def test_a_file_that_defines_no_model_says_so():
     assert "defines no model" in str(info.value)
     # It has no place in the file, but it is a diagnostic like the others.
     assert [(d.code, d.line) for d in info.value.diagnostics] == [("E0740", None)]
+
+
+@pytest.fixture
+def vehicle(tmp_path):
+    """demo.vehicle: two demo.rotor stages, each with `require thrust_limit` (8 N bound on the
+    front, the default 10 N on the rear), and one requirement of its own."""
+    (tmp_path / "demo").mkdir()
+    (tmp_path / "demo" / "rotor.rdaa").write_text(
+        "model demo.rotor {\n  in thrust: N\n  in limit: N = 10 N\n  out power: W\n"
+        "  power = thrust * 2 m/s\n  require thrust_limit: thrust <= limit\n}\n"
+    )
+    (tmp_path / "demo" / "vehicle.rdaa").write_text(
+        "use demo.rotor\nmodel demo.vehicle {\n  in W: N\n  in front_share: 1\n  out power: W\n"
+        "  stage front = demo.rotor { thrust = W * front_share, limit = 8 N }\n"
+        "  stage rear = demo.rotor { thrust = W * (1 - front_share) }\n"
+        "  power = front.power + rear.power\n  require light: W <= 15 N\n}\n"
+    )
+    return str(tmp_path)
+
+
+REQUIRES = ["require.front.thrust_limit", "require.rear.thrust_limit", "require.light"]
+
+
+def test_requirement_verdicts_are_those_of_rdaa_eval_json(cli, vehicle):
+    m = rdaa.Model("demo.vehicle", models=vehicle)
+    for W, share in [(10.0, 0.5), (14.0, 0.6), (16.0, 0.3), (12.0, 0.1)]:
+        out = m(W=W, front_share=share)
+        assert list(out) == ["power", *REQUIRES]
+        assert all(type(out[r]) is bool for r in REQUIRES)
+        j = json.loads(cli("eval", "demo.vehicle", "--models", vehicle, f"W={W} N", f"front_share={share}", "--json").stdout)
+        assert {f"require.{k}": v for k, v in j["requirements"].items()} == {r: out[r] for r in REQUIRES}
+        assert out["power"] == j["outputs"]["power"]["value"]
+    # The cases above are not all alike: each requirement fails somewhere.
+    assert m(W=16.0, front_share=0.3)["require.light"] is False
+    assert m(W=14.0, front_share=0.6)["require.front.thrust_limit"] is False
+    assert m(W=12.0, front_share=0.1)["require.rear.thrust_limit"] is False
+    assert all(m(W=10.0, front_share=0.5)[r] for r in REQUIRES)
+
+
+def test_requirement_verdicts_on_arrays_equal_rdaa_eval_csv(cli, vehicle, tmp_path):
+    m = rdaa.Model("demo.vehicle", models=vehicle)
+    rng = np.random.default_rng(3)
+    n = 203  # not a multiple of the 8 lanes
+    W, share = rng.uniform(5, 25, n), rng.uniform(0, 1, n)
+    points = tmp_path / "points.csv"
+    points.write_text("W [N],front_share [1]\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(W, share)))
+    rows = list(csv.reader(cli("eval", "demo.vehicle", "--models", vehicle, "--csv", points).stdout.splitlines()))
+    assert rows[0] == ["power [W]", *REQUIRES]
+    got = m(W=W, front_share=share)
+    for j, r in enumerate(REQUIRES, start=1):
+        assert got[r].dtype == np.bool_ and got[r].shape == (n,)
+        assert got[r].tolist() == [row[j] == "true" for row in rows[1:]], r
+        assert 0 < got[r].sum() < n, f"{r} both holds and fails in the sample"
+    # A broadcast grid keeps its shape, and each cell is its one-point call.
+    grid = m(W=np.array([10.0, 16.0])[:, None], front_share=np.array([0.1, 0.5, 0.6])[None, :])
+    assert grid["require.front.thrust_limit"].shape == (2, 3)
+    assert grid["require.rear.thrust_limit"][0, 0] == m(W=10.0, front_share=0.1)["require.rear.thrust_limit"]
+    pd = pytest.importorskip("pandas")
+    frame = pd.DataFrame(got)
+    assert list(frame.columns) == ["power", *REQUIRES] and frame[REQUIRES].dtypes.eq(bool).all()
+
+
+def test_a_model_without_requirements_returns_outputs_only(ff):
+    assert list(ff(thrust=25.2, **BASE)) == list(ff.outputs)

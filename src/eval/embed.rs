@@ -81,11 +81,15 @@ impl LoadError {
     }
 }
 
-/// A model compiled for given inputs: outputs (SI) from `eval_rows_batched`.
+/// A model compiled for given inputs: outputs (SI) and requirement verdicts from
+/// [`eval_columns`].
 pub struct Compiled {
     pub f: ModelFn,
     /// Output names as compiled (an array output is one name per element).
     pub outputs: Vec<String>,
+    /// Requirement names, in declaration order (a nested model's named by its stage,
+    /// `front.thrust_limit`), as `rdaa eval` prints them.
+    pub requirements: Vec<String>,
 }
 
 impl Embedded {
@@ -202,7 +206,8 @@ impl Embedded {
         }
         let f = compile(&self.module, given, &[]).map_err(|e| e.report())?;
         let outputs = f.outputs.iter().map(|(n, _)| n.clone()).collect();
-        Ok(Compiled { f, outputs })
+        let requirements = f.requirements.iter().map(|(n, _)| n.clone()).collect();
+        Ok(Compiled { f, outputs, requirements })
     }
 }
 
@@ -226,16 +231,18 @@ impl Input {
 /// of `n` values per remaining argument, as [`Embedded::compile`] was given them. The same
 /// lanes and chunks as `rdaa eval --csv` ([`super::eval_rows_batched`]), read from columns
 /// instead of rows (no allocation per point); each point gets the bits of a one-point
-/// evaluation, whatever the thread count. One column of `n` values per output.
+/// evaluation, whatever the thread count. One column of `n` values per output, then one per
+/// requirement (1.0 where it holds, 0.0 where it fails), as [`ModelFn::eval_lanes`] gives them.
 pub fn eval_columns(f: &ModelFn, fixed: &[f64], columns: &[&[f64]], n: usize) -> Vec<Vec<f64>> {
     use rayon::prelude::*;
+    let width = f.outputs.len() + f.requirements.len();
     let starts: Vec<usize> = (0..n).step_by(super::ROWS_PER_TASK).collect();
     let parts: Vec<Vec<Vec<f64>>> = starts
         .par_iter()
         .map(|&start| {
             let end = (start + super::ROWS_PER_TASK).min(n);
             let mut scratch = Vec::new();
-            let mut out: Vec<Vec<f64>> = vec![Vec::with_capacity(end - start); f.outputs.len()];
+            let mut out: Vec<Vec<f64>> = vec![Vec::with_capacity(end - start); width];
             for group in (start..end).step_by(LANES) {
                 let len = (end - group).min(LANES);
                 let x = lanes_at(fixed, columns, group, len);
@@ -247,7 +254,7 @@ pub fn eval_columns(f: &ModelFn, fixed: &[f64], columns: &[&[f64]], n: usize) ->
             out
         })
         .collect();
-    let mut out: Vec<Vec<f64>> = vec![Vec::with_capacity(n); f.outputs.len()];
+    let mut out: Vec<Vec<f64>> = vec![Vec::with_capacity(n); width];
     for part in parts {
         for (col, piece) in out.iter_mut().zip(part) {
             col.extend(piece);
@@ -288,7 +295,7 @@ mod tests {
         let by_rows = super::super::eval_rows_batched(&c.f, &fixed, &rows);
         let slices: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
         let by_cols = eval_columns(&c.f, &fixed, &slices, n);
-        assert_eq!(by_cols.len(), c.outputs.len());
+        assert_eq!(by_cols.len(), c.outputs.len() + c.requirements.len());
         for (o, col) in by_cols.iter().enumerate() {
             assert_eq!(col.len(), n);
             for (i, v) in col.iter().enumerate() {
@@ -297,6 +304,24 @@ mod tests {
         }
         assert!(by_cols.iter().flatten().any(|v| v.is_finite() && *v != 0.0));
         assert!(eval_columns(&c.f, &fixed, &slices, 0).iter().all(Vec::is_empty));
+    }
+
+    /// A requirement's verdict follows the outputs, one column per requirement, with the
+    /// bits of `rdaa eval --csv`'s rows (`demo.pack`: `charged` is energy >= reserve).
+    #[test]
+    fn columns_carry_the_requirement_verdicts() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/sweeps/model_require.rdaa");
+        let c = Embedded::load(file, &[]).unwrap().compile(&["energy"]).unwrap();
+        assert_eq!((c.outputs.as_slice(), c.requirements.as_slice()), (&["left".to_string()][..], &["charged".to_string()][..]));
+        let energy: Vec<f64> = (0..11).map(|i| i as f64).collect();
+        let cols = eval_columns(&c.f, &[], &[&energy], energy.len());
+        let rows: Vec<Vec<f64>> = energy.iter().map(|e| vec![*e]).collect();
+        let by_rows = super::super::eval_rows_batched(&c.f, &[], &rows);
+        for (i, e) in energy.iter().enumerate() {
+            assert_eq!(cols[0][i], e - 5.0, "left at {e} J");
+            assert_eq!(cols[1][i], if *e >= 5.0 { 1.0 } else { 0.0 }, "charged at {e} J");
+            assert_eq!([cols[0][i].to_bits(), cols[1][i].to_bits()], [by_rows[i][0].to_bits(), by_rows[i][1].to_bits()]);
+        }
     }
 
     /// A module that fails to load keeps its diagnostics, each with its place when it has one.
