@@ -147,6 +147,19 @@ pub unsafe extern "C" fn solve_lanes(ctx: *const Ctx, i: u32, s: *mut Lane, d: u
     })
 }
 
+/// The segment(s) `cell` holds when it was found for `key` (axis address, point bits),
+/// else `find`'s, remembered.
+fn remembered<K: Copy + PartialEq, V: Copy>(cell: &std::cell::Cell<(usize, K, V)>, key: (usize, K), find: impl FnOnce() -> V) -> V {
+    match cell.get() {
+        (a, b, v) if (a, b) == key => v,
+        _ => {
+            let v = find();
+            cell.set((key.0, key.1, v));
+            v
+        }
+    }
+}
+
 /// Interpolation `i`, the result in slot `d` (its status slots set as the interpreter sets
 /// them), reusing the context's last segment when it was of the same axis at the same point.
 ///
@@ -160,14 +173,7 @@ pub unsafe extern "C" fn interp_scalar(ctx: *const Ctx, i: u32, s: *mut f64, d: 
         let get = |k: u32| unsafe { *s.add(k as usize) };
         let (x, y) = (get(ip.x), ip.y.map_or(0.0, get));
         let key = (ip.xs.as_ptr() as usize, x.to_bits());
-        let sx = match cx.search.get() {
-            (a, b, sx) if (a, b) == key => sx,
-            _ => {
-                let sx = ip.segment(x);
-                cx.search.set((key.0, key.1, sx));
-                sx
-            }
-        };
+        let sx = remembered(&cx.search, key, || ip.segment(x));
         let (v, status, info) = ip.eval_found(x, y, sx);
         unsafe {
             *s.add(ip.status as usize) = status;
@@ -189,14 +195,7 @@ pub unsafe extern "C" fn interp_lanes(ctx: *const Ctx, i: u32, s: *mut Lane, d: 
         let get = |k: u32| unsafe { *s.add(k as usize) };
         let (x, y) = (get(ip.x), ip.y.map_or([0.0; LANES], get));
         let key = (ip.xs.as_ptr() as usize, x.map(f64::to_bits));
-        let sx = match cx.search_lanes.get() {
-            (a, b, sx) if (a, b) == key => sx,
-            _ => {
-                let sx = ip.segments(&x);
-                cx.search_lanes.set((key.0, key.1, sx));
-                sx
-            }
-        };
+        let sx = remembered(&cx.search_lanes, key, || ip.segments(&x));
         let (v, status, info) = ip.eval_lanes_found(&x, &y, &sx);
         unsafe {
             *s.add(ip.status as usize) = status;
